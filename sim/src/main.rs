@@ -1,0 +1,215 @@
+//! `sim`: runs a scene and streams its MCAP log.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand};
+use shearcell_sim::config::{SceneSpec, load_scene_file, parse_scene};
+use shearcell_sim::output::{McapSink, Sink};
+use shearcell_sim::run::{RunOptions, Schedule, run};
+use shearcell_sim::scene::{self, DEFAULT_SCENE, EMBEDDED};
+use shearcell_sim::snapshot;
+
+const LONG_VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (git ",
+    env!("SHEARCELL_GIT_REV"),
+    ")"
+);
+
+/// shearcell DEM simulator: runs a scene (a TOML file or an embedded preset) and streams an
+/// MCAP log of particle states, contacts, checkpoints and run events.
+///
+/// Examples:
+///   sim --out run.mcap                      run the default scene
+///   sim --scene my.toml --out my.mcap       run a scene file
+///   sim check my.toml                       validate a scene and print its derived numbers
+///   sim presets                             list the embedded scenes
+#[derive(Debug, Parser)]
+#[command(name = "sim", version = LONG_VERSION, long_version = LONG_VERSION, verbatim_doc_comment)]
+#[command(args_conflicts_with_subcommands = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// Scene file (TOML, SI units). Without it and without --preset, the default scene runs.
+    #[arg(long, value_name = "FILE", conflicts_with = "preset")]
+    scene: Option<PathBuf>,
+    /// Embedded scene to run (see `sim presets`).
+    #[arg(long, value_name = "NAME")]
+    preset: Option<String>,
+    /// Output log (MCAP). Refuses to overwrite an existing file unless --force.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Overwrite the output file if it exists.
+    #[arg(long)]
+    force: bool,
+    /// Override the scene's end time [s].
+    #[arg(long, value_name = "SECONDS")]
+    end: Option<f64>,
+    /// Worker threads (default: all cores). Results are identical for any count.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Hide the progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Stop as blown up when an overlap exceeds this fraction of the smaller radius.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.5)]
+    max_overlap: f64,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Validate a scene and print the derived numbers (particle count, mass range, contact
+    /// duration, restitution, dt, t_c/dt, stability limit).
+    Check {
+        /// Scene file (TOML).
+        #[arg(value_name = "SCENE", required_unless_present = "preset")]
+        scene: Option<PathBuf>,
+        /// Check an embedded scene instead.
+        #[arg(long, value_name = "NAME", conflicts_with = "scene")]
+        preset: Option<String>,
+    },
+    /// List the embedded scenes.
+    Presets,
+}
+
+fn load(scene: Option<&PathBuf>, preset: Option<&str>) -> anyhow::Result<SceneSpec> {
+    Ok(match (scene, preset) {
+        (Some(path), _) => load_scene_file(path)?,
+        (None, preset) => {
+            let name = preset.unwrap_or(DEFAULT_SCENE);
+            let Some(text) = scene::embedded(name) else {
+                let names: Vec<&str> = EMBEDDED.iter().map(|(n, _, _)| *n).collect();
+                bail!("unknown preset `{name}`; available: {}", names.join(", "));
+            };
+            parse_scene(text, &format!("preset:{name}"), std::path::Path::new("."))?
+        }
+    })
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> anyhow::Result<ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Presets) => {
+            for (name, what, _) in EMBEDDED {
+                let default = if name == DEFAULT_SCENE {
+                    " (default)"
+                } else {
+                    ""
+                };
+                println!("{name}{default}: {what}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Check { scene, preset }) => {
+            let spec = load(scene.as_ref(), preset.as_deref())?;
+            let built = scene::build(&spec)?;
+            for (k, v) in scene::describe(&spec, &built) {
+                println!("{k:<42} {v}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        None => run_scene(cli.run),
+    }
+}
+
+fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
+    let Some(out) = args.out.clone() else {
+        bail!("missing --out FILE: where to write the log (for example `sim --out run.mcap`)");
+    };
+    if out.exists() && !args.force {
+        bail!("{} exists; pass --force to overwrite it", out.display());
+    }
+    if !(args.max_overlap > 0.0 && args.max_overlap.is_finite()) {
+        bail!(
+            "--max-overlap {} must be a positive fraction",
+            args.max_overlap
+        );
+    }
+    let mut spec = load(args.scene.as_ref(), args.preset.as_deref())?;
+    if let Some(end) = args.end {
+        if !(end.is_finite() && end >= 0.0) {
+            bail!("--end {end} must be a non-negative time in seconds");
+        }
+        spec.end_time = end;
+    }
+    if let Some(t) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()
+            .context("cannot set up the thread pool")?;
+    }
+    let built = scene::build(&spec)?;
+    let mut sim = built.sim;
+    let mut sink = McapSink::create(&out)?;
+    sink.begin(&snapshot::scene_message(
+        &spec,
+        &sim,
+        &built.derived,
+        built.skin,
+    ))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // A second signal while the first is being handled exits at once (the log stays
+        // readable up to its last complete chunk).
+        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop))?;
+        signal_hook::flag::register(sig, Arc::clone(&stop))?;
+    }
+    let schedule = Schedule::from_spec(&spec.output, sim.dt);
+    let opts = RunOptions {
+        end_step: (spec.end_time / sim.dt).round() as u64,
+        progress: !args.quiet,
+        stop: Some(stop),
+        max_overlap_ratio: args.max_overlap,
+        phase: spec.name.clone(),
+        threads: rayon::current_num_threads() as u32,
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    eprintln!(
+        "sim: {} ({} particles, dt = {:.3e} s, {} steps) -> {}",
+        spec.name,
+        sim.particles.len(),
+        sim.dt,
+        opts.end_step,
+        out.display()
+    );
+    let end = run(&mut sim, &mut sink, schedule, &opts)?;
+    let rate = end.steps as f64 * sim.particles.len() as f64 / end.wall_seconds.max(1e-9);
+    eprintln!(
+        "sim: {:?} after {} steps, t = {:.4} s, {:.1} s wall, {:.3e} particle-steps/s{}",
+        end.reason,
+        end.steps,
+        sim.time,
+        end.wall_seconds,
+        rate,
+        if end.detail.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", end.detail)
+        }
+    );
+    Ok(match end.reason {
+        shearcell_proto::v1::StopReason::EndTime => ExitCode::SUCCESS,
+        shearcell_proto::v1::StopReason::Signal => ExitCode::from(130),
+        _ => ExitCode::from(3),
+    })
+}

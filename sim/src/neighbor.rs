@@ -1,0 +1,402 @@
+//! Neighbor search: cell bins plus a Verlet pair list with a skin.
+//!
+//! The list holds every pair (i < j, storage slots) closer than a_i + a_j + skin at build time,
+//! sorted by (i, j); it is rebuilt when any particle has moved more than half the skin since,
+//! so no contact can be missed in between (safe for any polydispersity: the cell size is
+//! 2 a_max + skin). Each pair slot carries its tangential spring; on a rebuild the springs are
+//! carried to the new list by a merge of the two sorted lists (no search per contact). A CSR
+//! index lists, for every particle, the pair slots it belongs to in ascending partner order,
+//! so the per-particle force sum has a fixed order whatever the thread count.
+
+use glam::DVec3;
+
+use crate::boundary::PeriodicBox;
+use crate::state::{Kind, Particles};
+
+/// Pair slots and their per-step results.
+#[derive(Debug, Clone, Default)]
+pub struct PairList {
+    pub i: Vec<u32>,
+    pub j: Vec<u32>,
+    /// Tangential spring ξ [m] (zero while not touching).
+    pub spring: Vec<DVec3>,
+    /// Results of the last force evaluation.
+    pub out: Vec<PairOut>,
+    /// CSR: entries of particle p are `entries[offsets[p]..offsets[p + 1]]`, each
+    /// `pair_index << 1 | role` (role 0: p is i, 1: p is j).
+    pub offsets: Vec<u32>,
+    pub entries: Vec<u32>,
+    /// Positions at the last build.
+    ref_pos: Vec<DVec3>,
+    /// Skin [m].
+    pub skin: f64,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+/// What one pair produced in the last force evaluation.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PairOut {
+    pub touching: bool,
+    pub sliding: bool,
+    pub overlap: f64,
+    pub n: DVec3,
+    pub f_normal: DVec3,
+    pub f_tangential: DVec3,
+    pub torque_i: DVec3,
+    pub torque_j: DVec3,
+}
+
+/// Why a list cannot be built for a box.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "periodic box edge along {axis} is {len} m, but must exceed twice the largest interaction range {range} m"
+)]
+pub struct BoxTooSmall {
+    pub axis: char,
+    pub len: f64,
+    pub range: f64,
+}
+
+impl PairList {
+    pub fn new(skin: f64) -> Self {
+        Self {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.i.is_empty()
+    }
+
+    /// Checks that the periodic box is large enough for the minimum-image convention.
+    pub fn check_box(pbc: &PeriodicBox, radius_max: f64, skin: f64) -> Result<(), BoxTooSmall> {
+        let range = 2.0 * radius_max + skin;
+        for (k, axis) in ['x', 'y', 'z'].into_iter().enumerate() {
+            if pbc.periodic[k] && pbc.len[k] <= 2.0 * range {
+                return Err(BoxTooSmall {
+                    axis,
+                    len: pbc.len[k],
+                    range,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// True when some particle moved more than half the skin since the last build.
+    pub fn needs_rebuild(&self, particles: &Particles, pbc: &PeriodicBox) -> bool {
+        if self.ref_pos.len() != particles.len() {
+            return true;
+        }
+        let limit2 = 0.25 * self.skin * self.skin;
+        particles
+            .pos
+            .iter()
+            .zip(&self.ref_pos)
+            .any(|(p, r)| pbc.min_image(*p - *r).length_squared() > limit2)
+    }
+
+    /// Rebuilds the list from the current positions, carrying springs of surviving pairs.
+    pub fn rebuild(&mut self, particles: &Particles, pbc: &PeriodicBox) {
+        let n = particles.len();
+        let (cells, grid) = CellGrid::bin(particles, pbc, 2.0 * particles.radius_max() + self.skin);
+        let mut new_i = Vec::with_capacity(self.i.len().max(4 * n));
+        let mut new_j = Vec::with_capacity(self.i.len().max(4 * n));
+        let mut candidates: Vec<u32> = Vec::with_capacity(64);
+        let mut stencil: Vec<usize> = Vec::with_capacity(27);
+        for a in 0..n {
+            let pa = particles.pos[a];
+            let ra = particles.radius[a];
+            let free_a = particles.kind[a] == Kind::Free;
+            candidates.clear();
+            grid.stencil(grid.cell_of(pa), &mut stencil);
+            for &c in &stencil {
+                for &b in &cells.members[cells.start[c]..cells.start[c + 1]] {
+                    let b = b as usize;
+                    if b <= a || (!free_a && particles.kind[b] != Kind::Free) {
+                        continue;
+                    }
+                    let cut = ra + particles.radius[b] + self.skin;
+                    if pbc.min_image(pa - particles.pos[b]).length_squared() < cut * cut {
+                        candidates.push(b as u32);
+                    }
+                }
+            }
+            candidates.sort_unstable();
+            for &b in &candidates {
+                new_i.push(a as u32);
+                new_j.push(b);
+            }
+        }
+        // Carry springs: both lists are sorted by (i, j).
+        let mut new_spring = vec![DVec3::ZERO; new_i.len()];
+        let mut k_old = 0;
+        for k in 0..new_i.len() {
+            let key = (new_i[k], new_j[k]);
+            while k_old < self.i.len() && (self.i[k_old], self.j[k_old]) < key {
+                k_old += 1;
+            }
+            if k_old < self.i.len() && (self.i[k_old], self.j[k_old]) == key {
+                new_spring[k] = self.spring[k_old];
+            }
+        }
+        self.i = new_i;
+        self.j = new_j;
+        self.spring = new_spring;
+        self.out = vec![PairOut::default(); self.i.len()];
+        self.build_csr(n);
+        self.ref_pos.clone_from(&particles.pos);
+        self.builds += 1;
+    }
+
+    /// Sets the springs of listed pairs from `(i, j, spring)` triples sorted by (i, j)
+    /// (storage slots); used when restoring a checkpoint.
+    pub fn set_springs(&mut self, sorted: &[(u32, u32, DVec3)]) {
+        let mut s = 0;
+        for k in 0..self.i.len() {
+            let key = (self.i[k], self.j[k]);
+            while s < sorted.len() && (sorted[s].0, sorted[s].1) < key {
+                s += 1;
+            }
+            if s < sorted.len() && (sorted[s].0, sorted[s].1) == key {
+                self.spring[k] = sorted[s].2;
+            }
+        }
+    }
+
+    fn build_csr(&mut self, n: usize) {
+        let mut counts = vec![0u32; n + 1];
+        for k in 0..self.i.len() {
+            counts[self.i[k] as usize] += 1;
+            counts[self.j[k] as usize] += 1;
+        }
+        let mut offsets = vec![0u32; n + 1];
+        for p in 0..n {
+            offsets[p + 1] = offsets[p] + counts[p];
+        }
+        let mut fill = offsets.clone();
+        let mut entries = vec![0u32; offsets[n] as usize];
+        // Pairs are sorted by (i, j), so each particle's entries come out in ascending partner
+        // order: first the pairs where it is j (partners i < p), then those where it is i.
+        for k in 0..self.i.len() {
+            let (a, b) = (self.i[k] as usize, self.j[k] as usize);
+            entries[fill[a] as usize] = (k as u32) << 1;
+            fill[a] += 1;
+            entries[fill[b] as usize] = ((k as u32) << 1) | 1;
+            fill[b] += 1;
+        }
+        self.offsets = offsets;
+        self.entries = entries;
+    }
+}
+
+/// Particles binned into cubic-ish cells (counting sort).
+struct CellMembers {
+    start: Vec<usize>,
+    members: Vec<u32>,
+}
+
+struct CellGrid {
+    origin: DVec3,
+    size: DVec3,
+    dims: [usize; 3],
+    periodic: [bool; 3],
+}
+
+impl CellGrid {
+    fn bin(particles: &Particles, pbc: &PeriodicBox, min_cell: f64) -> (CellMembers, CellGrid) {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for p in &particles.pos {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        if particles.is_empty() {
+            lo = DVec3::ZERO;
+            hi = DVec3::ZERO;
+        }
+        let mut origin = DVec3::ZERO;
+        let mut size = DVec3::ZERO;
+        let mut dims = [1usize; 3];
+        for k in 0..3 {
+            let (o, l) = if pbc.periodic[k] {
+                (pbc.min[k], pbc.len[k])
+            } else {
+                (lo[k], (hi[k] - lo[k]).max(min_cell))
+            };
+            // Cap the number of cells so a stray particle far away cannot allocate a huge grid.
+            let d = ((l / min_cell).floor() as usize).clamp(1, 1 << 10);
+            origin[k] = o;
+            size[k] = l / d as f64;
+            dims[k] = d;
+        }
+        let grid = CellGrid {
+            origin,
+            size,
+            dims,
+            periodic: pbc.periodic,
+        };
+        let ncell = dims[0] * dims[1] * dims[2];
+        let mut count = vec![0usize; ncell + 1];
+        let cell: Vec<usize> = particles.pos.iter().map(|p| grid.cell_of(*p)).collect();
+        for &c in &cell {
+            count[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            count[c + 1] += count[c];
+        }
+        let start = count.clone();
+        let mut members = vec![0u32; particles.len()];
+        for (p, &c) in cell.iter().enumerate() {
+            members[count[c]] = p as u32;
+            count[c] += 1;
+        }
+        (CellMembers { start, members }, grid)
+    }
+
+    fn coord(&self, p: DVec3, k: usize) -> usize {
+        let x = ((p[k] - self.origin[k]) / self.size[k]).floor();
+        (x.max(0.0) as usize).min(self.dims[k] - 1)
+    }
+
+    fn cell_of(&self, p: DVec3) -> usize {
+        let (x, y, z) = (self.coord(p, 0), self.coord(p, 1), self.coord(p, 2));
+        (z * self.dims[1] + y) * self.dims[0] + x
+    }
+
+    /// The distinct cells of the 3×3×3 block around `cell` (wrapped on periodic axes).
+    fn stencil(&self, cell: usize, out: &mut Vec<usize>) {
+        out.clear();
+        let x = cell % self.dims[0];
+        let y = (cell / self.dims[0]) % self.dims[1];
+        let z = cell / (self.dims[0] * self.dims[1]);
+        let c = [x, y, z];
+        let mut ranges: [Vec<usize>; 3] = Default::default();
+        for k in 0..3 {
+            let d = self.dims[k] as isize;
+            for off in -1isize..=1 {
+                let v = c[k] as isize + off;
+                let v = if self.periodic[k] {
+                    v.rem_euclid(d)
+                } else if v < 0 || v >= d {
+                    continue;
+                } else {
+                    v
+                };
+                if !ranges[k].contains(&(v as usize)) {
+                    ranges[k].push(v as usize);
+                }
+            }
+        }
+        for &zz in &ranges[2] {
+            for &yy in &ranges[1] {
+                for &xx in &ranges[0] {
+                    out.push((zz * self.dims[1] + yy) * self.dims[0] + xx);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    fn random_particles(n: usize, l: f64, seed: u64) -> Particles {
+        let mut rng = Rng::seed_from(seed);
+        let mut p = Particles::default();
+        for k in 0..n {
+            let pos = DVec3::new(
+                rng.uniform_in(0.0, l),
+                rng.uniform_in(0.0, l),
+                rng.uniform_in(0.0, l),
+            );
+            p.push(
+                k as u32,
+                pos,
+                DVec3::ZERO,
+                DVec3::ZERO,
+                rng.uniform_in(0.02, 0.1),
+                1.0,
+                Kind::Free,
+            );
+        }
+        p
+    }
+
+    /// The cell list finds exactly the pairs a brute-force search finds, for polydisperse
+    /// radii (1:5) in a periodic box.
+    #[test]
+    fn cell_list_matches_brute_force_polydisperse_periodic() {
+        let l = 1.0;
+        let particles = random_particles(600, l, 3);
+        let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [true, true, false]);
+        let mut list = PairList::new(0.01);
+        list.rebuild(&particles, &pbc);
+        let mut brute = Vec::new();
+        for a in 0..particles.len() {
+            for b in a + 1..particles.len() {
+                let cut = particles.radius[a] + particles.radius[b] + 0.01;
+                if pbc
+                    .min_image(particles.pos[a] - particles.pos[b])
+                    .length_squared()
+                    < cut * cut
+                {
+                    brute.push((a as u32, b as u32));
+                }
+            }
+        }
+        let got: Vec<(u32, u32)> = list.i.iter().copied().zip(list.j.iter().copied()).collect();
+        assert_eq!(got, brute);
+        assert!(!brute.is_empty());
+    }
+
+    #[test]
+    fn springs_survive_rebuild() {
+        let l = 1.0;
+        let particles = random_particles(300, l, 5);
+        let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [false; 3]);
+        let mut list = PairList::new(0.02);
+        list.rebuild(&particles, &pbc);
+        for (k, s) in list.spring.iter_mut().enumerate() {
+            *s = DVec3::splat(k as f64);
+        }
+        let before: Vec<_> = (0..list.len())
+            .map(|k| (list.i[k], list.j[k], list.spring[k]))
+            .collect();
+        list.rebuild(&particles, &pbc);
+        let after: Vec<_> = (0..list.len())
+            .map(|k| (list.i[k], list.j[k], list.spring[k]))
+            .collect();
+        assert_eq!(before, after);
+    }
+
+    #[test]
+    fn csr_lists_partners_in_ascending_order() {
+        let particles = random_particles(200, 1.0, 9);
+        let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [false; 3]);
+        let mut list = PairList::new(0.05);
+        list.rebuild(&particles, &pbc);
+        for p in 0..particles.len() {
+            let partners: Vec<u32> = list.entries
+                [list.offsets[p] as usize..list.offsets[p + 1] as usize]
+                .iter()
+                .map(|e| {
+                    let k = (e >> 1) as usize;
+                    if e & 1 == 0 { list.j[k] } else { list.i[k] }
+                })
+                .collect();
+            assert!(
+                partners.windows(2).all(|w| w[0] < w[1]),
+                "particle {p}: {partners:?}"
+            );
+        }
+    }
+}

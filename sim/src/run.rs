@@ -1,0 +1,248 @@
+//! The run loop: steps the simulation to its end time, writes outputs on their schedule,
+//! watches for blow-up and for stop signals, and always leaves a valid log.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use shearcell_proto::v1;
+
+use crate::config::OutputSpec;
+use crate::engine::Simulation;
+use crate::output::Sink;
+use crate::snapshot;
+
+/// Output intervals in steps (0 = off), from intervals in seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Schedule {
+    pub states: u64,
+    pub contacts: u64,
+    pub checkpoint: u64,
+    pub diagnostics: u64,
+}
+
+impl Schedule {
+    pub fn from_spec(o: &OutputSpec, dt: f64) -> Self {
+        let steps = |every: f64| {
+            if every <= 0.0 {
+                0
+            } else {
+                ((every / dt).round() as u64).max(1)
+            }
+        };
+        Self {
+            states: steps(o.states_every),
+            contacts: steps(o.contacts_every),
+            checkpoint: steps(o.checkpoint_every),
+            diagnostics: steps(o.diagnostics_every),
+        }
+    }
+}
+
+fn due(every: u64, step: u64) -> bool {
+    every != 0 && step.is_multiple_of(every)
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Stop after this step (absolute step count).
+    pub end_step: u64,
+    /// Show a progress bar on stderr (hidden when stderr is not a terminal).
+    pub progress: bool,
+    /// Set by a signal handler: finish the step, checkpoint, stop.
+    pub stop: Option<Arc<AtomicBool>>,
+    /// Overlap/radius above which the run is declared blown up.
+    pub max_overlap_ratio: f64,
+    /// Label of the phase for the progress bar.
+    pub phase: String,
+    /// Threads, for the run-started event.
+    pub threads: u32,
+    pub command_line: String,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunEnd {
+    pub reason: v1::StopReason,
+    pub detail: String,
+    pub steps: u64,
+    pub wall_seconds: f64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Write(#[from] shearcell_proto::WriteError),
+}
+
+fn event(sim: &Simulation, kind: v1::event::Kind) -> v1::Event {
+    v1::Event {
+        time_s: sim.time,
+        step: sim.step,
+        kind: Some(kind),
+    }
+}
+
+pub fn diagnostics(sim: &Simulation) -> v1::Diagnostics {
+    v1::Diagnostics {
+        kinetic_translational_j: sim.particles.kinetic_translational(),
+        kinetic_rotational_j: sim.particles.kinetic_rotational(),
+        elastic_normal_j: sim.elastic_normal(),
+        elastic_tangential_j: sim.elastic_tangential(),
+        contacts: sim.contact_count() as u64,
+        max_overlap_over_radius: sim.max_overlap_ratio(),
+        ..Default::default()
+    }
+}
+
+/// First reason the state is unusable: non-finite values or a too-deep overlap.
+pub fn blow_up(sim: &Simulation, max_overlap_ratio: f64) -> Option<String> {
+    let p = &sim.particles;
+    if let Some(i) = (0..p.len())
+        .find(|&i| !(p.pos[i].is_finite() && p.vel[i].is_finite() && p.omega[i].is_finite()))
+    {
+        return Some(format!(
+            "particle {} has a non-finite position, velocity or spin at t = {} s",
+            p.id[i], sim.time
+        ));
+    }
+    let r = sim.max_overlap_ratio();
+    (r > max_overlap_ratio).then(|| {
+        format!(
+            "overlap reached {r:.3} of a radius (limit {max_overlap_ratio}) at t = {} s",
+            sim.time
+        )
+    })
+}
+
+/// Runs `sim` until `opts.end_step`, writing to `sink`. The scene must already be written.
+pub fn run(
+    sim: &mut Simulation,
+    sink: &mut dyn Sink,
+    schedule: Schedule,
+    opts: &RunOptions,
+) -> Result<RunEnd, RunError> {
+    let started = Instant::now();
+    let first_step = sim.step;
+    sink.event(&event(
+        sim,
+        v1::event::Kind::RunStarted(v1::RunStarted {
+            threads: opts.threads,
+            command_line: opts.command_line.clone(),
+        }),
+    ))?;
+    sim.ensure_forces();
+    if sim.step == first_step && first_step == 0 {
+        write_due(sim, sink, schedule, true)?;
+    }
+    sink.flush()?;
+    let total = opts.end_step.saturating_sub(first_step);
+    let bar = progress_bar(opts, total, sim.particles.len());
+    let mut last_good_checkpoint = sim.step;
+    let mut reason = v1::StopReason::EndTime;
+    let mut detail = String::new();
+    while sim.step < opts.end_step {
+        sim.step();
+        let check_now = due(schedule.diagnostics.clamp(1, 200), sim.step);
+        if check_now && let Some(why) = blow_up(sim, opts.max_overlap_ratio) {
+            reason = v1::StopReason::BlowUp;
+            detail = format!("{why}; the last good checkpoint is at step {last_good_checkpoint}");
+            break;
+        }
+        if write_due(sim, sink, schedule, false)? {
+            last_good_checkpoint = sim.step;
+        }
+        if let Some(bar) = &bar
+            && sim.step.is_multiple_of(50)
+        {
+            bar.set_position(sim.step - first_step);
+            bar.set_message(format!("{} t = {:.4} s", opts.phase, sim.time));
+        }
+        if opts
+            .stop
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::Relaxed))
+        {
+            reason = v1::StopReason::Signal;
+            detail = format!("stopped by a signal at step {}", sim.step);
+            break;
+        }
+    }
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    if reason != v1::StopReason::BlowUp
+        && (schedule.checkpoint == 0 || !due(schedule.checkpoint, sim.step))
+    {
+        // Always end with a checkpoint so the run can be resumed or branched from its end.
+        sink.checkpoint(&snapshot::checkpoint(sim))?;
+        sink.event(&event(
+            sim,
+            v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step: sim.step }),
+        ))?;
+    }
+    sink.event(&event(
+        sim,
+        v1::event::Kind::RunStopped(v1::RunStopped {
+            reason: reason as i32,
+            detail: detail.clone(),
+        }),
+    ))?;
+    sink.flush()?;
+    sink.finish()?;
+    Ok(RunEnd {
+        reason,
+        detail,
+        steps: sim.step - first_step,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Writes the outputs due at this step; returns true when a checkpoint was written.
+fn write_due(
+    sim: &Simulation,
+    sink: &mut dyn Sink,
+    s: Schedule,
+    initial: bool,
+) -> Result<bool, RunError> {
+    let step = sim.step;
+    let mut wrote = false;
+    if due(s.diagnostics, step) {
+        sink.event(&event(sim, v1::event::Kind::Diagnostics(diagnostics(sim))))?;
+    }
+    if due(s.states, step) {
+        sink.particles(&snapshot::particle_states(sim))?;
+        wrote = true;
+    }
+    if due(s.contacts, step) {
+        sink.contacts(&snapshot::contacts(sim))?;
+        wrote = true;
+    }
+    let mut checkpointed = false;
+    if !initial && due(s.checkpoint, step) {
+        sink.checkpoint(&snapshot::checkpoint(sim))?;
+        sink.event(&event(
+            sim,
+            v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step }),
+        ))?;
+        checkpointed = true;
+        wrote = true;
+    }
+    if wrote {
+        sink.flush()?;
+    }
+    Ok(checkpointed)
+}
+
+fn progress_bar(opts: &RunOptions, total: u64, particles: usize) -> Option<indicatif::ProgressBar> {
+    if !opts.progress {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    let style = indicatif::ProgressStyle::with_template(&format!(
+        "{{msg}} [{{bar:30}}] step {{pos}}/{{len}} {{per_sec}} ({particles} particles) elapsed {{elapsed_precise}} left {{eta_precise}}"
+    ))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    Some(bar)
+}

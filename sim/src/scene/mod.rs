@@ -1,0 +1,210 @@
+//! Building a [`Simulation`] from a checked scene: particles from a file or generated, walls,
+//! periodic box, derived time step and its checks.
+
+pub mod generate;
+pub mod particle_file;
+
+use glam::DVec3;
+
+use crate::boundary::PeriodicBox;
+use crate::checks::{DerivedNumbers, derive};
+use crate::config::{
+    ConfigError, DEFAULT_SKIN_OVER_RADIUS_MAX, ParticleSource, SceneSpec, TimeStep,
+};
+use crate::contact::Law;
+use crate::engine::Simulation;
+use crate::neighbor::PairList;
+use crate::rng::Rng;
+use crate::state::{Kind, Particles};
+use crate::walls::Wall;
+
+/// Embedded scenes: `(name, description, TOML)`.
+pub const EMBEDDED: [(&str, &str, &str); 1] = [(
+    "box-demo",
+    "2000 paper particles poured into a periodic box and sheared by a moving floor (0.5 s)",
+    include_str!("../../scenes/box-demo.toml"),
+)];
+
+/// The default scene of `sim --out run.mcap`.
+pub const DEFAULT_SCENE: &str = "box-demo";
+
+/// The embedded scene `name`.
+pub fn embedded(name: &str) -> Option<&'static str> {
+    EMBEDDED
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|(_, _, t)| *t)
+}
+
+/// A built simulation with the numbers derived on the way.
+#[derive(Debug)]
+pub struct Built {
+    pub sim: Simulation,
+    pub derived: DerivedNumbers,
+    pub skin: f64,
+}
+
+/// Loads the particles of `spec` and builds the simulation. Refuses a dt above the stability
+/// limit unless `time.allow_unstable_dt` is set.
+pub fn build(spec: &SceneSpec) -> Result<Built, ConfigError> {
+    let file = spec.source.as_str();
+    let invalid = |message: String| ConfigError::Invalid {
+        file: file.to_owned(),
+        message,
+    };
+    let mut rng = Rng::seed_from(match &spec.particles {
+        ParticleSource::Generate(g) => g.seed,
+        ParticleSource::File(_) => 0,
+    });
+    let rows = match &spec.particles {
+        ParticleSource::File(path) => particle_file::read_particle_file(path)?,
+        ParticleSource::Generate(g) => generate::generate(g, file, &mut rng)?,
+    };
+    let pbc = PeriodicBox::new(spec.domain_min, spec.domain_max, spec.periodic);
+    let mut particles = Particles::default();
+    for (k, r) in rows.iter().enumerate() {
+        for axis in 0..3 {
+            if spec.periodic[axis]
+                && (r.pos[axis] < spec.domain_min[axis] || r.pos[axis] >= spec.domain_max[axis])
+            {
+                return Err(invalid(format!(
+                    "particle {} (row {}) lies outside the periodic box along {} ({} not in [{}, {}))",
+                    r.id.unwrap_or(k as u32),
+                    k + 1,
+                    ['x', 'y', 'z'][axis],
+                    r.pos[axis],
+                    spec.domain_min[axis],
+                    spec.domain_max[axis]
+                )));
+            }
+        }
+        let kind = if r.fixed {
+            Kind::Prescribed
+        } else {
+            Kind::Free
+        };
+        particles.push(
+            r.id.unwrap_or(k as u32),
+            r.pos,
+            r.vel,
+            r.omega,
+            r.radius,
+            spec.density,
+            kind,
+        );
+    }
+    let free: Vec<usize> = (0..particles.len())
+        .filter(|&i| particles.kind[i] == Kind::Free)
+        .collect();
+    let radii: Vec<f64> = free.iter().map(|&i| particles.radius[i]).collect();
+    let masses: Vec<f64> = free.iter().map(|&i| particles.mass[i]).collect();
+    if radii.is_empty() {
+        return Err(invalid("the scene has no free particles".into()));
+    }
+    let derived = derive(&radii, &masses, &spec.contact);
+    let dt = match spec.time_step {
+        TimeStep::Absolute(dt) => dt,
+        TimeStep::FractionOfContactDuration(f) => match derived.contact_duration_min {
+            Some(tc) => f * tc,
+            None => return Err(invalid("`time.dt_over_tc` needs a contact duration, but the lightest pair is overdamped; give `time.dt` in seconds".into())),
+        },
+    };
+    if dt > derived.dt_limit && !spec.allow_unstable_dt {
+        return Err(ConfigError::Range {
+            file: file.to_owned(),
+            field: "time.dt".into(),
+            value: format!("{dt:e} s"),
+            allowed: format!(
+                "must not exceed the stability limit {:e} s of the lightest pair (min of 2 sqrt(m_r/k) and 2 m_r/gamma); set `time.allow_unstable_dt = true` to override",
+                derived.dt_limit
+            ),
+        });
+    }
+    let skin = spec
+        .skin
+        .unwrap_or(DEFAULT_SKIN_OVER_RADIUS_MAX * particles.radius_max());
+    PairList::check_box(&pbc, particles.radius_max(), skin).map_err(|e| invalid(e.to_string()))?;
+    let walls: Vec<Wall> = spec.walls.iter().map(Wall::from_spec).collect();
+    let mut sim = Simulation::new(
+        particles,
+        Law::from_params(&spec.contact),
+        dt,
+        spec.gravity,
+        walls,
+        pbc,
+        skin,
+    );
+    sim.rng = rng;
+    Ok(Built { sim, derived, skin })
+}
+
+/// Position-independent sanity numbers for `sim check`.
+pub fn describe(spec: &SceneSpec, b: &Built) -> Vec<(String, String)> {
+    let d = &b.derived;
+    let mut out = vec![
+        ("scene".into(), format!("{} ({})", spec.name, spec.source)),
+        (
+            "particles".into(),
+            format!("{} ({} free)", b.sim.particles.len(), d.particles),
+        ),
+        (
+            "radius range [m]".into(),
+            format!("{:.6e} .. {:.6e}", d.radius_min, d.radius_max),
+        ),
+        (
+            "mass range [kg]".into(),
+            format!("{:.6e} .. {:.6e}", d.mass_min, d.mass_max),
+        ),
+        (
+            "size width 1-<a>^2/<a^2>".into(),
+            format!("{:.5}", d.size_width),
+        ),
+    ];
+    match (d.contact_duration_min, d.restitution_min_pair) {
+        (Some(tc), Some(e)) => {
+            out.push((
+                "contact duration t_c (lightest pair) [s]".into(),
+                format!("{tc:.6e}"),
+            ));
+            out.push(("restitution e_n (lightest pair)".into(), format!("{e:.5}")));
+            out.push(("t_c/dt".into(), format!("{:.2}", tc / b.sim.dt)));
+        }
+        _ => out.push((
+            "contact duration".into(),
+            "overdamped (no oscillation)".into(),
+        )),
+    }
+    out.push(("dt [s]".into(), format!("{:.6e}", b.sim.dt)));
+    out.push((
+        "dt stability limit [s]".into(),
+        format!("{:.6e}", d.dt_limit),
+    ));
+    out.push((
+        "steps to end".into(),
+        format!("{}", (spec.end_time / b.sim.dt).round() as u64),
+    ));
+    out.push(("Verlet skin [m]".into(), format!("{:.6e}", b.skin)));
+    out.push(("walls".into(), format!("{}", b.sim.walls.len())));
+    out.push((
+        "periodic".into(),
+        format!("x: {}, y: {}", spec.periodic[0], spec.periodic[1]),
+    ));
+    out.push((
+        "contact law".into(),
+        format!(
+            "k_n {} N/m, k_t {} N/m, gamma_n {} kg/s, gamma_t {} kg/s, mu {}, no attraction {}",
+            spec.contact.kn,
+            spec.contact.kt,
+            spec.contact.gamma_n,
+            spec.contact.gamma_t,
+            spec.contact.mu,
+            spec.contact.no_attraction
+        ),
+    ));
+    let g: DVec3 = spec.gravity;
+    out.push((
+        "gravity [m/s^2]".into(),
+        format!("({}, {}, {})", g.x, g.y, g.z),
+    ));
+    out
+}

@@ -1,0 +1,346 @@
+//! Conversions between the engine state and the log messages.
+
+use glam::DVec3;
+use shearcell_proto::v1;
+
+use crate::checks::DerivedNumbers;
+use crate::config::SceneSpec;
+use crate::engine::Simulation;
+use crate::rng::Rng;
+use crate::state::Kind;
+
+fn vec3(v: DVec3) -> v1::Vec3 {
+    v1::Vec3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+fn pack(out: &mut Vec<f64>, v: DVec3) {
+    out.extend_from_slice(&[v.x, v.y, v.z]);
+}
+
+fn packed(vs: &[DVec3]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(3 * vs.len());
+    for v in vs {
+        pack(&mut out, *v);
+    }
+    out
+}
+
+fn unpack(field: &str, xs: &[f64], n: usize) -> Result<Vec<DVec3>, String> {
+    if xs.len() != 3 * n {
+        return Err(format!(
+            "checkpoint field `{field}` has {} values, expected {}",
+            xs.len(),
+            3 * n
+        ));
+    }
+    Ok(xs
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect())
+}
+
+/// The git revision baked in at build time.
+pub fn git_revision() -> &'static str {
+    env!("SHEARCELL_GIT_REV")
+}
+
+/// The `Scene` message of a run.
+pub fn scene_message(
+    spec: &SceneSpec,
+    sim: &Simulation,
+    derived: &DerivedNumbers,
+    skin: f64,
+) -> v1::Scene {
+    let p = &sim.particles;
+    let c = &spec.contact;
+    v1::Scene {
+        format_version: shearcell_proto::FORMAT_VERSION,
+        software_version: env!("CARGO_PKG_VERSION").into(),
+        git_revision: git_revision().into(),
+        scene_toml: spec.toml.clone(),
+        scene_source: spec.source.clone(),
+        name: spec.name.clone(),
+        dt_s: sim.dt,
+        end_time_s: spec.end_time,
+        gravity_m_per_s2: Some(vec3(sim.gravity)),
+        density_kg_per_m3: spec.density,
+        contact: Some(v1::ContactLaw {
+            kn_n_per_m: c.kn,
+            kt_n_per_m: c.kt,
+            gamma_n_kg_per_s: c.gamma_n,
+            gamma_t_kg_per_s: c.gamma_t,
+            mu: sim.law.tangential.mu,
+            no_attraction: c.no_attraction,
+        }),
+        domain: Some(v1::Domain {
+            min_m: Some(vec3(spec.domain_min)),
+            max_m: Some(vec3(spec.domain_max)),
+            periodic_x: spec.periodic[0],
+            periodic_y: spec.periodic[1],
+        }),
+        walls: sim
+            .walls
+            .iter()
+            .map(|w| v1::PlaneWall {
+                point_m: Some(vec3(w.point0)),
+                normal: Some(vec3(w.normal)),
+                velocity_m_per_s: Some(vec3(w.velocity)),
+                name: w.name.clone(),
+            })
+            .collect(),
+        output: Some(v1::OutputSchedule {
+            states_every_s: spec.output.states_every,
+            contacts_every_s: spec.output.contacts_every,
+            checkpoint_every_s: spec.output.checkpoint_every,
+            diagnostics_every_s: spec.output.diagnostics_every,
+        }),
+        derived: Some(v1::Derived {
+            contact_duration_min_s: derived.contact_duration_min.unwrap_or(0.0),
+            restitution_min_pair: derived.restitution_min_pair.unwrap_or(0.0),
+            steps_per_contact: derived.contact_duration_min.map_or(0.0, |tc| tc / sim.dt),
+            mass_min_kg: derived.mass_min,
+            mass_max_kg: derived.mass_max,
+            radius_min_m: derived.radius_min,
+            radius_max_m: derived.radius_max,
+            size_width: derived.size_width,
+        }),
+        particles: Some(v1::StaticParticles {
+            id: p.id.clone(),
+            radius_m: p.radius.clone(),
+            mass_kg: p.mass.clone(),
+            glued_to_wall: p
+                .kind
+                .iter()
+                .map(|k| if let Kind::Glued(w) = k { w + 1 } else { 0 })
+                .collect(),
+        }),
+        skin_m: skin,
+        parent_log: String::new(),
+        parent_checkpoint_time_s: 0.0,
+    }
+}
+
+pub fn particle_states(sim: &Simulation) -> v1::ParticleStates {
+    let p = &sim.particles;
+    v1::ParticleStates {
+        time_s: sim.time,
+        step: sim.step,
+        id: p.id.clone(),
+        position_m: packed(&p.pos),
+        velocity_m_per_s: packed(&p.vel),
+        angular_velocity_rad_per_s: packed(&p.omega),
+    }
+}
+
+/// All touching contacts of the last force evaluation.
+pub fn contacts(sim: &Simulation) -> v1::Contacts {
+    let p = &sim.particles;
+    let mut c = v1::Contacts {
+        time_s: sim.time,
+        step: sim.step,
+        ..Default::default()
+    };
+    let mut push = |i: usize,
+                    partner: u32,
+                    kind: v1::PartnerKind,
+                    n: DVec3,
+                    overlap: f64,
+                    branch: DVec3,
+                    fnv: DVec3,
+                    ftv: DVec3,
+                    spring: DVec3,
+                    sliding: bool| {
+        c.particle_i.push(p.id[i]);
+        c.partner.push(partner);
+        c.partner_kind.push(kind as i32);
+        pack(&mut c.normal, n);
+        pack(
+            &mut c.contact_point_m,
+            p.pos[i] - (p.radius[i] - 0.5 * overlap) * n,
+        );
+        pack(&mut c.branch_m, branch);
+        pack(&mut c.force_normal_n, fnv);
+        pack(&mut c.force_tangential_n, ftv);
+        pack(&mut c.spring_m, spring);
+        c.overlap_m.push(overlap);
+        c.sliding.push(sliding);
+    };
+    let pairs = &sim.pairs;
+    for k in 0..pairs.len() {
+        let o = &pairs.out[k];
+        if !o.touching {
+            continue;
+        }
+        let (i, j) = (pairs.i[k] as usize, pairs.j[k] as usize);
+        let branch = sim.pbc.min_image(p.pos[i] - p.pos[j]);
+        push(
+            i,
+            p.id[j],
+            v1::PartnerKind::Particle,
+            o.n,
+            o.overlap,
+            branch,
+            o.f_normal,
+            o.f_tangential,
+            pairs.spring[k],
+            o.sliding,
+        );
+    }
+    let stride = sim.wall_stride();
+    for i in 0..p.len() {
+        for (w, wall) in sim.walls.iter().enumerate() {
+            let o = &sim.wall_out[i * stride + w];
+            if o.touching {
+                let branch = (p.radius[i] - 0.5 * o.overlap) * wall.normal;
+                push(
+                    i,
+                    w as u32,
+                    v1::PartnerKind::Wall,
+                    wall.normal,
+                    o.overlap,
+                    branch,
+                    o.f_normal,
+                    o.f_tangential,
+                    sim.wall_springs[i * stride + w],
+                    o.sliding,
+                );
+            }
+        }
+    }
+    c
+}
+
+/// The full state of `sim` (forces included) for a bit-identical resume.
+pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
+    let p = &sim.particles;
+    let mut springs = Vec::new();
+    for k in 0..sim.pairs.len() {
+        let s = sim.pairs.spring[k];
+        if s != DVec3::ZERO {
+            springs.push(v1::Spring {
+                particle_i: p.id[sim.pairs.i[k] as usize],
+                partner: p.id[sim.pairs.j[k] as usize],
+                partner_kind: 0,
+                x_m: s.x,
+                y_m: s.y,
+                z_m: s.z,
+            });
+        }
+    }
+    let stride = sim.wall_stride();
+    for i in 0..p.len() {
+        for w in 0..sim.walls.len() {
+            let s = sim.wall_springs[i * stride + w];
+            if s != DVec3::ZERO {
+                springs.push(v1::Spring {
+                    particle_i: p.id[i],
+                    partner: w as u32,
+                    partner_kind: 1,
+                    x_m: s.x,
+                    y_m: s.y,
+                    z_m: s.z,
+                });
+            }
+        }
+    }
+    let mut wall_displacement_m = Vec::new();
+    for w in &sim.walls {
+        pack(&mut wall_displacement_m, w.displacement);
+    }
+    v1::Checkpoint {
+        time_s: sim.time,
+        step: sim.step,
+        id: p.id.clone(),
+        position_m: packed(&p.pos),
+        velocity_m_per_s: packed(&p.vel),
+        angular_velocity_rad_per_s: packed(&p.omega),
+        force_n: packed(&p.force),
+        torque_n_m: packed(&p.torque),
+        springs,
+        rng_state: sim.rng.state().to_vec(),
+        wall_displacement_m,
+        mu: sim.law.tangential.mu,
+    }
+}
+
+/// Restores `sim` (built from the same scene) to the state of `ck`. The particle ids must match
+/// the scene's in order.
+pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> {
+    let n = sim.particles.len();
+    if ck.id != sim.particles.id {
+        return Err(format!(
+            "checkpoint has {} particles whose ids do not match the scene's {} particles",
+            ck.id.len(),
+            n
+        ));
+    }
+    let p = &mut sim.particles;
+    p.pos = unpack("position_m", &ck.position_m, n)?;
+    p.vel = unpack("velocity_m_per_s", &ck.velocity_m_per_s, n)?;
+    p.omega = unpack(
+        "angular_velocity_rad_per_s",
+        &ck.angular_velocity_rad_per_s,
+        n,
+    )?;
+    p.force = unpack("force_n", &ck.force_n, n)?;
+    p.torque = unpack("torque_n_m", &ck.torque_n_m, n)?;
+    let disp = unpack(
+        "wall_displacement_m",
+        &ck.wall_displacement_m,
+        sim.walls.len(),
+    )?;
+    for (w, d) in sim.walls.iter_mut().zip(disp) {
+        w.displacement = d;
+    }
+    let rng: [u64; 4] = ck
+        .rng_state
+        .as_slice()
+        .try_into()
+        .map_err(|_| "checkpoint rng_state must hold 4 words".to_string())?;
+    sim.rng = Rng::from_state(rng);
+    sim.time = ck.time_s;
+    sim.step = ck.step;
+    sim.law.tangential.mu = ck.mu;
+    // Ids -> slots.
+    let slot: std::collections::HashMap<u32, u32> = sim
+        .particles
+        .id
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, k as u32))
+        .collect();
+    let stride = sim.wall_stride();
+    sim.wall_springs.iter_mut().for_each(|s| *s = DVec3::ZERO);
+    let mut pair_springs = Vec::new();
+    for s in &ck.springs {
+        let i = *slot
+            .get(&s.particle_i)
+            .ok_or_else(|| format!("checkpoint spring names unknown particle {}", s.particle_i))?;
+        let v = DVec3::new(s.x_m, s.y_m, s.z_m);
+        if s.partner_kind == 1 {
+            if s.partner as usize >= sim.walls.len() {
+                return Err(format!(
+                    "checkpoint spring names unknown wall {}",
+                    s.partner
+                ));
+            }
+            sim.wall_springs[i as usize * stride + s.partner as usize] = v;
+        } else {
+            let j = *slot
+                .get(&s.partner)
+                .ok_or_else(|| format!("checkpoint spring names unknown particle {}", s.partner))?;
+            pair_springs.push((i.min(j), i.max(j), v));
+        }
+    }
+    pair_springs.sort_by_key(|s| (s.0, s.1));
+    sim.pairs.rebuild(&sim.particles, &sim.pbc);
+    sim.pairs.set_springs(&pair_springs);
+    // The pair outputs of the last evaluation are not state; recomputing them would advance the
+    // springs, so mark the stored forces valid and let the next step evaluate afresh.
+    sim.set_forces_valid();
+    Ok(())
+}

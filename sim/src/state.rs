@@ -1,0 +1,126 @@
+//! Struct-of-arrays particle state.
+
+use glam::DVec3;
+
+/// How a particle moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Integrated from forces and torques.
+    Free,
+    /// Moves with its own constant velocity (for example fixed in place); a contact partner of
+    /// infinite mass.
+    Prescribed,
+    /// Glued to wall `k`: moves rigidly with it; a contact partner of infinite mass.
+    Glued(u32),
+}
+
+/// Particles as parallel arrays, indexed by storage slot. Vectors in SI units.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Particles {
+    /// Stable particle ids (unique; contact springs and logs use them).
+    pub id: Vec<u32>,
+    /// Position [m].
+    pub pos: Vec<DVec3>,
+    /// Velocity [m/s].
+    pub vel: Vec<DVec3>,
+    /// Angular velocity [rad/s].
+    pub omega: Vec<DVec3>,
+    /// Force of the last evaluation [N].
+    pub force: Vec<DVec3>,
+    /// Torque of the last evaluation [N m].
+    pub torque: Vec<DVec3>,
+    /// Radius [m].
+    pub radius: Vec<f64>,
+    /// Mass [kg].
+    pub mass: Vec<f64>,
+    /// 1/mass [1/kg]; 0 for particles that are not free.
+    pub inv_mass: Vec<f64>,
+    /// 1/(moment of inertia) [1/(kg m²)]; solid sphere I = 2/5 m a²; 0 when not free.
+    pub inv_inertia: Vec<f64>,
+    pub kind: Vec<Kind>,
+}
+
+/// Mass of a solid sphere of radius `a` [m] and density `rho` [kg/m³].
+pub fn sphere_mass(a: f64, rho: f64) -> f64 {
+    4.0 / 3.0 * std::f64::consts::PI * a * a * a * rho
+}
+
+/// Moment of inertia of a solid sphere about a diameter [kg m²].
+pub fn sphere_inertia(mass: f64, a: f64) -> f64 {
+    0.4 * mass * a * a
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    /// Appends a particle of density `rho`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(
+        &mut self,
+        id: u32,
+        pos: DVec3,
+        vel: DVec3,
+        omega: DVec3,
+        radius: f64,
+        rho: f64,
+        kind: Kind,
+    ) {
+        let mass = sphere_mass(radius, rho);
+        let free = kind == Kind::Free;
+        self.id.push(id);
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.omega.push(omega);
+        self.force.push(DVec3::ZERO);
+        self.torque.push(DVec3::ZERO);
+        self.radius.push(radius);
+        self.mass.push(mass);
+        self.inv_mass.push(if free { 1.0 / mass } else { 0.0 });
+        self.inv_inertia.push(if free {
+            1.0 / sphere_inertia(mass, radius)
+        } else {
+            0.0
+        });
+        self.kind.push(kind);
+    }
+
+    pub fn radius_max(&self) -> f64 {
+        self.radius.iter().copied().fold(0.0, f64::max)
+    }
+
+    pub fn radius_min(&self) -> f64 {
+        self.radius.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// Translational kinetic energy of the free particles [J].
+    pub fn kinetic_translational(&self) -> f64 {
+        (0..self.len())
+            .filter(|&i| self.kind[i] == Kind::Free)
+            .map(|i| 0.5 * self.mass[i] * self.vel[i].length_squared())
+            .sum()
+    }
+
+    /// Rotational kinetic energy of the free particles [J].
+    pub fn kinetic_rotational(&self) -> f64 {
+        (0..self.len())
+            .filter(|&i| self.kind[i] == Kind::Free)
+            .map(|i| {
+                0.5 * sphere_inertia(self.mass[i], self.radius[i]) * self.omega[i].length_squared()
+            })
+            .sum()
+    }
+
+    /// Total momentum of the free particles [kg m/s].
+    pub fn momentum(&self) -> DVec3 {
+        (0..self.len())
+            .filter(|&i| self.kind[i] == Kind::Free)
+            .map(|i| self.mass[i] * self.vel[i])
+            .sum()
+    }
+}
