@@ -57,6 +57,8 @@ pub struct LogMessage {
     pub data: Vec<u8>,
     /// Byte offset of the top-level record (chunk or message) that held it.
     pub record_offset: u64,
+    /// Length of that record, header included [bytes].
+    pub record_len: u64,
 }
 
 /// What the reader found, known once it has returned `None`.
@@ -236,11 +238,11 @@ impl LogReader {
             return Ok(());
         }
         match opcode {
-            op::CHUNK => self.read_chunk(record_offset, &body),
+            op::CHUNK => self.read_chunk(record_offset, RECORD_HEADER_LEN + len, &body),
             op::SCHEMA | op::CHANNEL | op::MESSAGE => {
                 let record = mcap::read::parse_record(opcode, &body)
                     .map_err(|e| self.corrupt(record_offset, format!("bad record: {e}")))?;
-                self.handle_record(record_offset, record)
+                self.handle_record(record_offset, RECORD_HEADER_LEN + len, record)
             }
             op::DATA_END => {
                 self.done = true;
@@ -255,7 +257,12 @@ impl LogReader {
         }
     }
 
-    fn read_chunk(&mut self, record_offset: u64, body: &[u8]) -> Result<(), ReadError> {
+    fn read_chunk(
+        &mut self,
+        record_offset: u64,
+        record_len: u64,
+        body: &[u8],
+    ) -> Result<(), ReadError> {
         let record = mcap::read::parse_record(op::CHUNK, body)
             .map_err(|e| self.corrupt(record_offset, format!("bad chunk record: {e}")))?;
         let Record::Chunk { header, data } = record else {
@@ -314,12 +321,17 @@ impl LogReader {
             let record = record.map_err(|e| {
                 self.corrupt(record_offset, format!("bad record inside chunk: {e}"))
             })?;
-            self.handle_record(record_offset, record)?;
+            self.handle_record(record_offset, record_len, record)?;
         }
         Ok(())
     }
 
-    fn handle_record(&mut self, record_offset: u64, record: Record<'_>) -> Result<(), ReadError> {
+    fn handle_record(
+        &mut self,
+        record_offset: u64,
+        record_len: u64,
+        record: Record<'_>,
+    ) -> Result<(), ReadError> {
         match record {
             Record::Channel(channel) => {
                 self.channels
@@ -345,6 +357,7 @@ impl LogReader {
                     log_time_ns: header.log_time,
                     data: data.into_owned(),
                     record_offset,
+                    record_len,
                 });
             }
             _ => {}

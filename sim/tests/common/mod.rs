@@ -1,0 +1,113 @@
+//! Helpers to build small simulations directly from the engine's parts.
+#![allow(dead_code)]
+
+use glam::DVec3;
+use shearcell_sim::Simulation;
+use shearcell_sim::boundary::PeriodicBox;
+use shearcell_sim::config::ContactParams;
+use shearcell_sim::contact::Law;
+use shearcell_sim::state::{Kind, Particles};
+use shearcell_sim::walls::Wall;
+
+pub const RHO: f64 = 2000.0;
+pub const A0: f64 = 1.1e-3;
+
+pub fn params(kn: f64, gamma_n: f64, mu: f64, no_attraction: bool) -> ContactParams {
+    ContactParams {
+        kn,
+        kt: 2.0 / 7.0 * kn,
+        gamma_n,
+        gamma_t: 0.25 * gamma_n,
+        mu,
+        no_attraction,
+    }
+}
+
+pub fn open_box() -> PeriodicBox {
+    PeriodicBox::new(DVec3::splat(-1.0), DVec3::splat(1.0), [false; 3])
+}
+
+pub fn floor(velocity: DVec3) -> Wall {
+    Wall {
+        name: "floor".into(),
+        point0: DVec3::ZERO,
+        normal: DVec3::Z,
+        velocity,
+        displacement: DVec3::ZERO,
+    }
+}
+
+pub fn sim_of(
+    particles: Particles,
+    p: &ContactParams,
+    dt: f64,
+    gravity: DVec3,
+    walls: Vec<Wall>,
+    pbc: PeriodicBox,
+) -> Simulation {
+    let skin = 0.1 * particles.radius_max();
+    Simulation::new(
+        particles,
+        Law::from_params(p),
+        dt,
+        gravity,
+        walls,
+        pbc,
+        skin,
+    )
+}
+
+pub fn one(pos: DVec3, vel: DVec3, omega: DVec3, a: f64) -> Particles {
+    let mut p = Particles::default();
+    p.push(0, pos, vel, omega, a, RHO, Kind::Free);
+    p
+}
+
+pub fn mass(a: f64) -> f64 {
+    shearcell_sim::state::sphere_mass(a, RHO)
+}
+
+/// Linear interpolation of the time where `f` crosses zero between two samples.
+pub fn crossing(t0: f64, f0: f64, t1: f64, f1: f64) -> f64 {
+    t0 + (t1 - t0) * f0 / (f0 - f1)
+}
+
+/// Exact solution of the damped linear contact (dashpot allowed to pull or clipped), for a
+/// head-on impact at approach speed `v0` with reduced mass `m_r`.
+#[derive(Debug, Clone, Copy)]
+pub struct Exact {
+    pub duration: f64,
+    pub restitution: f64,
+    pub max_overlap: f64,
+}
+
+pub fn exact(kn: f64, gamma_n: f64, m_r: f64, v0: f64, clipped: bool) -> Exact {
+    let eta = gamma_n / (2.0 * m_r);
+    let w0 = (kn / m_r).sqrt();
+    let w = (w0 * w0 - eta * eta).sqrt();
+    // delta(t) = v0/w e^{-eta t} sin(w t); max where tan(w t) = w/eta.
+    let t_max = (w / eta).atan() / w;
+    let max_overlap = v0 / w * (-eta * t_max).exp() * (w * t_max).sin();
+    if !clipped {
+        let duration = std::f64::consts::PI / w;
+        return Exact {
+            duration,
+            restitution: (-eta * duration).exp(),
+            max_overlap,
+        };
+    }
+    // Clipped: the force k delta + gamma d(delta)/dt reaches zero first, where
+    // tan(w t) = -2 eta w / (w0^2 - 2 eta^2), w t in (pi/2, pi); the particle leaves with the
+    // overlap rate at that instant.
+    let mut wt = (-2.0 * eta * w / (w0 * w0 - 2.0 * eta * eta)).atan();
+    if wt < 0.0 {
+        wt += std::f64::consts::PI;
+    }
+    let t = wt / w;
+    let rate = v0 * (-eta * t).exp() * ((w * t).cos() - eta / w * (w * t).sin());
+    Exact {
+        duration: t,
+        restitution: -rate / v0,
+        max_overlap,
+    }
+}
