@@ -27,9 +27,14 @@ impl std::str::FromStr for Selection {
             "last" => Ok(Self::Last),
             "all" => Ok(Self::All),
             _ => {
-                let bad = || format!("`{s}`: expected first, last, all, or a time range T0:T1 in seconds");
+                let bad = || {
+                    format!("`{s}`: expected first, last, all, or a time range T0:T1 in seconds")
+                };
                 let (a, b) = s.split_once(':').ok_or_else(bad)?;
-                let (a, b): (f64, f64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+                let (a, b): (f64, f64) = (
+                    a.trim().parse().map_err(|_| bad())?,
+                    b.trim().parse().map_err(|_| bad())?,
+                );
                 if !(a.is_finite() && b.is_finite() && a <= b) {
                     return Err(format!("`{s}`: the range needs finite T0 <= T1"));
                 }
@@ -57,14 +62,17 @@ impl Format {
         match path.extension().and_then(|e| e.to_str()) {
             Some("csv") => Ok(Self::Csv),
             Some("parquet") => Ok(Self::Parquet),
-            _ => bail!("{}: cannot tell the format; use a .csv or .parquet extension or --format", path.display()),
+            _ => bail!(
+                "{}: cannot tell the format; use a .csv or .parquet extension or --format",
+                path.display()
+            ),
         }
     }
 }
 
 enum Batched {
-    Csv(polars::io::csv::write::BatchedWriter<File>),
-    Parquet(polars::io::parquet::write::BatchedWriter<File>),
+    Csv(Box<polars::io::csv::write::BatchedWriter<File>>),
+    Parquet(Box<polars::io::parquet::write::BatchedWriter<File>>),
 }
 
 /// What an export wrote.
@@ -74,7 +82,11 @@ pub struct ExportSummary {
     pub rows: usize,
 }
 
-fn frame(reader: &LogReader, what: What, m: &shearcell_proto::LogMessage) -> anyhow::Result<(f64, DataFrame)> {
+fn frame(
+    reader: &LogReader,
+    what: What,
+    m: &shearcell_proto::LogMessage,
+) -> anyhow::Result<(f64, DataFrame)> {
     Ok(match what {
         What::Particles => {
             let s: v1::ParticleStates = reader.decode(m)?;
@@ -88,22 +100,34 @@ fn frame(reader: &LogReader, what: What, m: &shearcell_proto::LogMessage) -> any
 }
 
 /// Streams the selected snapshots of `log` into `out`, one batch per snapshot.
-pub fn export(log: &Path, out: &Path, what: What, selection: Selection, format: Format) -> anyhow::Result<ExportSummary> {
+pub fn export(
+    log: &Path,
+    out: &Path,
+    what: What,
+    selection: Selection,
+    format: Format,
+) -> anyhow::Result<ExportSummary> {
     let topic = match what {
         What::Particles => Topic::Particles,
         What::Contacts => Topic::Contacts,
     };
     let mut reader = LogReader::open(log)?.with_topics(&[topic]);
     let mut writer: Option<Batched> = None;
-    let mut summary = ExportSummary { snapshots: 0, rows: 0 };
+    let mut summary = ExportSummary {
+        snapshots: 0,
+        rows: 0,
+    };
     let mut last: Option<DataFrame> = None;
     let write = |df: &DataFrame, writer: &mut Option<Batched>| -> anyhow::Result<()> {
         if writer.is_none() {
-            let file = File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
+            let file =
+                File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
             let schema = df.schema();
             *writer = Some(match format {
-                Format::Csv => Batched::Csv(CsvWriter::new(file).batched(schema)?),
-                Format::Parquet => Batched::Parquet(ParquetWriter::new(file).batched(schema)?),
+                Format::Csv => Batched::Csv(Box::new(CsvWriter::new(file).batched(schema)?)),
+                Format::Parquet => {
+                    Batched::Parquet(Box::new(ParquetWriter::new(file).batched(schema)?))
+                }
             });
         }
         match writer.as_mut().expect("created above") {
@@ -116,7 +140,8 @@ pub fn export(log: &Path, out: &Path, what: What, selection: Selection, format: 
         let (time, df) = frame(&reader, what, &m)?;
         let take = match selection {
             Selection::First | Selection::All => true,
-            Selection::Range(a, b) => time >= a && time <= b,
+            // Inclusive to the log's 1 ns time resolution, so 0.3 matches 3 × 0.1.
+            Selection::Range(a, b) => time >= a - 1e-9 && time <= b + 1e-9,
             Selection::Last => {
                 last = Some(df);
                 continue;
@@ -137,7 +162,11 @@ pub fn export(log: &Path, out: &Path, what: What, selection: Selection, format: 
         write(&df, &mut writer)?;
     }
     match writer {
-        None => bail!("{}: no {} snapshot matches the selection", log.display(), topic.name()),
+        None => bail!(
+            "{}: no {} snapshot matches the selection",
+            log.display(),
+            topic.name()
+        ),
         Some(Batched::Csv(mut w)) => w.finish()?,
         Some(Batched::Parquet(w)) => {
             w.finish()?;

@@ -6,7 +6,12 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use shearcell_analyze::export::{Format, Selection, What, export};
 
-const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("SHEARCELL_GIT_REV"), ")");
+const LONG_VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (git ",
+    env!("SHEARCELL_GIT_REV"),
+    ")"
+);
 
 /// shearcell analysis: reads MCAP logs written by `sim` and writes tables (CSV, Parquet).
 ///
@@ -76,8 +81,16 @@ fn real_main() -> anyhow::Result<()> {
         Command::Info { log } => {
             let i = shearcell_analyze::info::info(&log)?;
             if let Some(s) = &i.scene {
-                println!("scene: {} (from {}), sim {} git {}", s.name, s.scene_source, s.software_version, s.git_revision);
-                println!("particles: {}, dt = {:e} s, end time {} s", s.particles.as_ref().map_or(0, |p| p.id.len()), s.dt_s, s.end_time_s);
+                println!(
+                    "scene: {} (from {}), sim {} git {}",
+                    s.name, s.scene_source, s.software_version, s.git_revision
+                );
+                println!(
+                    "particles: {}, dt = {:e} s, end time {} s",
+                    s.particles.as_ref().map_or(0, |p| p.id.len()),
+                    s.dt_s,
+                    s.end_time_s
+                );
             }
             for (topic, n) in &i.counts {
                 println!("{topic:<12} {n} messages");
@@ -86,12 +99,24 @@ fn real_main() -> anyhow::Result<()> {
                 println!("time: {a} .. {b} s");
             }
             match (&i.stop, i.summary.complete, i.summary.truncated_at) {
-                (Some(s), true, _) => println!("ended: {:?} {}", shearcell_proto::v1::StopReason::try_from(s.reason).unwrap_or_default(), s.detail),
-                (_, _, Some(at)) => println!("ended: file cut off at byte {at} (every complete chunk before it was read)"),
+                (Some(s), true, _) => println!(
+                    "ended: {:?} {}",
+                    shearcell_proto::v1::StopReason::try_from(s.reason).unwrap_or_default(),
+                    s.detail
+                ),
+                (_, _, Some(at)) => println!(
+                    "ended: file cut off at byte {at} (every complete chunk before it was read)"
+                ),
                 _ => println!("ended: no stop event"),
             }
         }
-        Command::Export { log, what, snapshots, out, format } => {
+        Command::Export {
+            log,
+            what,
+            snapshots,
+            out,
+            format,
+        } => {
             let format = match format {
                 Some(FormatArg::Csv) => Format::Csv,
                 Some(FormatArg::Parquet) => Format::Parquet,
@@ -102,7 +127,12 @@ fn real_main() -> anyhow::Result<()> {
                 WhatArg::Contacts => What::Contacts,
             };
             let s = export(&log, &out, what, snapshots, format)?;
-            eprintln!("analyze: wrote {} rows from {} snapshots to {}", s.rows, s.snapshots, out.display());
+            eprintln!(
+                "analyze: wrote {} rows from {} snapshots to {}",
+                s.rows,
+                s.snapshots,
+                out.display()
+            );
         }
     }
     Ok(())

@@ -1,0 +1,161 @@
+//! The `sim` command line: help, version, check, bad inputs, a short run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn sim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(args)
+        .output()
+        .expect("run sim")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn bad(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/data/bad")
+        .join(name)
+}
+
+#[test]
+fn help_explains_options_and_subcommands() {
+    let o = sim(&["--help"]);
+    assert!(o.status.success());
+    let t = text(&o);
+    for needle in [
+        "--out",
+        "--scene",
+        "--preset",
+        "--end",
+        "--threads",
+        "check",
+        "presets",
+    ] {
+        assert!(t.contains(needle), "help lacks {needle}:\n{t}");
+    }
+}
+
+#[test]
+fn version_names_the_git_revision() {
+    let t = text(&sim(&["--version"]));
+    assert!(t.starts_with("sim ") && t.contains("(git "), "{t}");
+}
+
+#[test]
+fn check_prints_derived_numbers_of_default_scene() {
+    let o = sim(&["check", "--preset", "box-demo"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    for needle in [
+        "particles",
+        "mass range",
+        "contact duration",
+        "restitution",
+        "t_c/dt",
+        "dt [s]",
+    ] {
+        assert!(t.contains(needle), "check lacks {needle}:\n{t}");
+    }
+    assert!(t.contains("50.00"), "default t_c/dt is 50:\n{t}");
+}
+
+#[test]
+fn bad_inputs_are_refused_with_their_stated_message() {
+    // (scene, the file the message must name, further fragments)
+    let cases: [(&str, &str, &[&str]); 7] = [
+        (
+            "unknown_field.toml",
+            "unknown_field.toml",
+            &["unknown field", "dtt"],
+        ),
+        (
+            "negative_kn.toml",
+            "negative_kn.toml",
+            &["contact.kn", "must be finite and > 0"],
+        ),
+        (
+            "wrong_type.toml",
+            "wrong_type.toml",
+            &["density", "invalid type"],
+        ),
+        (
+            "unstable_dt.toml",
+            "unstable_dt.toml",
+            &["time.dt", "stability limit"],
+        ),
+        (
+            "nan_csv.toml",
+            "nan.csv",
+            &["nan.csv, line 3", "not finite"],
+        ),
+        (
+            "zero_radius_csv.toml",
+            "zero_radius.csv",
+            &["zero_radius.csv, line 2", "must be > 0"],
+        ),
+        ("empty.toml", "empty.toml", &["empty scene file"]),
+    ];
+    for (file, named, needles) in cases {
+        let path = bad(file);
+        let o = sim(&["check", path.to_str().unwrap()]);
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{file}: {t}");
+        assert!(!t.contains("panicked"), "{file}: {t}");
+        assert!(t.contains(named), "{file}: message must name {named}: {t}");
+        for n in needles {
+            assert!(t.contains(n), "{file}: expected `{n}` in: {t}");
+        }
+    }
+}
+
+#[test]
+fn run_refuses_to_overwrite_and_needs_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = text(&sim(&["--end", "0"]));
+    assert!(t.contains("missing --out"), "{t}");
+    let out = dir.path().join("exists.mcap");
+    std::fs::write(&out, b"keep me").unwrap();
+    let o = sim(&["--out", out.to_str().unwrap(), "--end", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("--force"));
+    assert_eq!(std::fs::read(&out).unwrap(), b"keep me");
+}
+
+#[test]
+fn unwritable_output_is_a_clear_error() {
+    let o = sim(&[
+        "--out",
+        "/nonexistent-dir/run.mcap",
+        "--end",
+        "0",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let t = text(&o);
+    assert!(
+        t.contains("cannot create log file /nonexistent-dir/run.mcap"),
+        "{t}"
+    );
+}
+
+#[test]
+fn short_default_run_writes_a_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run.mcap");
+    let o = sim(&["--out", out.to_str().unwrap(), "--end", "0.02", "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let mut r = shearcell_proto::LogReader::open(&out).unwrap();
+    let mut topics = std::collections::BTreeSet::new();
+    while let Some(m) = r.next_message().unwrap() {
+        topics.insert(m.topic.name());
+    }
+    assert!(r.summary().complete);
+    assert_eq!(topics.len(), 5, "{topics:?}");
+}
