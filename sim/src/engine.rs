@@ -83,7 +83,9 @@ impl Simulation {
             if self.pairs.needs_rebuild(&self.particles, &self.pbc) {
                 self.pairs.rebuild(&self.particles, &self.pbc);
             }
-            self.compute_forces();
+            // No time has passed since the springs were last set: evaluate without advancing
+            // them by v_t dt (as LAMMPS does in its setup force call).
+            self.evaluate_forces(0.0);
         }
     }
 
@@ -146,10 +148,17 @@ impl Simulation {
         self.time += dt;
     }
 
-    /// Forces and torques of all contacts and gravity at the current state.
+    /// Forces and torques of all contacts and gravity at the current state, advancing every
+    /// spring by v_t dt (the force evaluation of a step).
     pub fn compute_forces(&mut self) {
+        self.evaluate_forces(self.dt);
+    }
+
+    /// Forces and torques with the springs advanced by v_t `spring_dt` before the Coulomb cut
+    /// (`spring_dt` = dt within a step, 0 for an evaluation at an instant already integrated).
+    pub fn evaluate_forces(&mut self, spring_dt: f64) {
         let law = self.law;
-        let dt = self.dt;
+        let dt = spring_dt;
         let pbc = self.pbc;
         let p = &self.particles;
         // Phase 1: every pair slot computes its own force and updates its own spring.
