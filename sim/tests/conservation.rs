@@ -250,12 +250,22 @@ fn initial_force_evaluation_does_not_advance_springs() {
     let a = A0;
     let pr = params(100.0, 0.002, 1e3, true);
     let pos = DVec3::new(0.0, 0.0, 0.99 * a);
-    let mut sim = sim_of(one(pos, DVec3::new(0.01, 0.0, 0.0), DVec3::ZERO, a), &pr, 1e-6, DVec3::ZERO, vec![floor(DVec3::ZERO)], open_box());
+    let mut sim = sim_of(
+        one(pos, DVec3::new(0.01, 0.0, 0.0), DVec3::ZERO, a),
+        &pr,
+        1e-6,
+        DVec3::ZERO,
+        vec![floor(DVec3::ZERO)],
+        open_box(),
+    );
     sim.ensure_forces();
     assert!(sim.wall_out[0].touching && !sim.wall_out[0].sliding);
     assert_eq!(sim.wall_springs[0], DVec3::ZERO);
     // The tangential force is then the dashpot alone.
     assert!((sim.wall_out[0].f_tangential.x + pr.gamma_t * 0.01).abs() < 1e-18);
     sim.step();
-    assert!(sim.wall_springs[0].x > 0.0, "the first step advances the spring");
+    assert!(
+        sim.wall_springs[0].x > 0.0,
+        "the first step advances the spring"
+    );
 }

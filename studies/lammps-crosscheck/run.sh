@@ -20,6 +20,6 @@ mkdir -p "$root/results"
   python3 "$here/compare.py" "$work" "$work/ours" || status=$?
   echo
   echo "Commands: \`studies/lammps-crosscheck/run.sh\` (LAMMPS: \`lmp -in in.forces\`, \`lmp -in in.crosscheck\`; shearcell: \`cargo run --release -p shearcell-sim --example crosscheck -- studies/lammps-crosscheck/box.toml OUT --steps 2000\`)."
-  echo "LAMMPS: $(lmp -h 2>/dev/null | grep -m1 -i 'version' || echo unknown). Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(date -u +%Y-%m-%d)."
+  echo "LAMMPS: $(lmp -h 2>/dev/null | grep -m1 "Simulator" | sed "s/.*Simulator - //") (Debian package $(dpkg-query -W -f='${Version}' lammps 2>/dev/null || echo "?")). Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(date -u +%Y-%m-%d)."
   exit "${status:-0}"
 } | tee "$out"
