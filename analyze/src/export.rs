@@ -27,14 +27,9 @@ impl std::str::FromStr for Selection {
             "last" => Ok(Self::Last),
             "all" => Ok(Self::All),
             _ => {
-                let bad = || {
-                    format!("`{s}`: expected first, last, all, or a time range T0:T1 in seconds")
-                };
+                let bad = || format!("`{s}`: expected first, last, all, or a time range T0:T1 in seconds");
                 let (a, b) = s.split_once(':').ok_or_else(bad)?;
-                let (a, b): (f64, f64) = (
-                    a.trim().parse().map_err(|_| bad())?,
-                    b.trim().parse().map_err(|_| bad())?,
-                );
+                let (a, b): (f64, f64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
                 if !(a.is_finite() && b.is_finite() && a <= b) {
                     return Err(format!("`{s}`: the range needs finite T0 <= T1"));
                 }
@@ -62,10 +57,7 @@ impl Format {
         match path.extension().and_then(|e| e.to_str()) {
             Some("csv") => Ok(Self::Csv),
             Some("parquet") => Ok(Self::Parquet),
-            _ => bail!(
-                "{}: cannot tell the format; use a .csv or .parquet extension or --format",
-                path.display()
-            ),
+            _ => bail!("{}: cannot tell the format; use a .csv or .parquet extension or --format", path.display()),
         }
     }
 }
@@ -82,11 +74,7 @@ pub struct ExportSummary {
     pub rows: usize,
 }
 
-fn frame(
-    reader: &LogReader,
-    what: What,
-    m: &shearcell_proto::LogMessage,
-) -> anyhow::Result<(f64, DataFrame)> {
+fn frame(reader: &LogReader, what: What, m: &shearcell_proto::LogMessage) -> anyhow::Result<(f64, DataFrame)> {
     Ok(match what {
         What::Particles => {
             let s: v1::ParticleStates = reader.decode(m)?;
@@ -113,21 +101,15 @@ pub fn export(
     };
     let mut reader = LogReader::open(log)?.with_topics(&[topic]);
     let mut writer: Option<Batched> = None;
-    let mut summary = ExportSummary {
-        snapshots: 0,
-        rows: 0,
-    };
+    let mut summary = ExportSummary { snapshots: 0, rows: 0 };
     let mut last: Option<DataFrame> = None;
     let write = |df: &DataFrame, writer: &mut Option<Batched>| -> anyhow::Result<()> {
         if writer.is_none() {
-            let file =
-                File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
+            let file = File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
             let schema = df.schema();
             *writer = Some(match format {
                 Format::Csv => Batched::Csv(Box::new(CsvWriter::new(file).batched(schema)?)),
-                Format::Parquet => {
-                    Batched::Parquet(Box::new(ParquetWriter::new(file).batched(schema)?))
-                }
+                Format::Parquet => Batched::Parquet(Box::new(ParquetWriter::new(file).batched(schema)?)),
             });
         }
         match writer.as_mut().expect("created above") {
@@ -162,11 +144,7 @@ pub fn export(
         write(&df, &mut writer)?;
     }
     match writer {
-        None => bail!(
-            "{}: no {} snapshot matches the selection",
-            log.display(),
-            topic.name()
-        ),
+        None => bail!("{}: no {} snapshot matches the selection", log.display(), topic.name()),
         Some(Batched::Csv(mut w)) => w.finish()?,
         Some(Batched::Parquet(w)) => {
             w.finish()?;

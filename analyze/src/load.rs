@@ -30,44 +30,26 @@ pub fn particles_frame(s: &v1::ParticleStates) -> PolarsResult<DataFrame> {
     let n = s.id.len();
     check_len("position_m", &s.position_m, n)?;
     check_len("velocity_m_per_s", &s.velocity_m_per_s, n)?;
-    check_len(
-        "angular_velocity_rad_per_s",
-        &s.angular_velocity_rad_per_s,
-        n,
-    )?;
+    check_len("angular_velocity_rad_per_s", &s.angular_velocity_rad_per_s, n)?;
     let mut cols = vec![
         Column::new("time_s".into(), vec![s.time_s; n]),
         Column::new("step".into(), vec![s.step; n]),
         Column::new("id".into(), s.id.clone()),
     ];
-    for (name, packed) in [
-        ("pos", &s.position_m),
-        ("vel", &s.velocity_m_per_s),
-        ("omega", &s.angular_velocity_rad_per_s),
-    ] {
+    for (name, packed) in
+        [("pos", &s.position_m), ("vel", &s.velocity_m_per_s), ("omega", &s.angular_velocity_rad_per_s)]
+    {
         cols.extend(split3(name, packed));
     }
-    rename_units(
-        DataFrame::new(n, cols)?,
-        &[("pos", "m"), ("vel", "m_per_s"), ("omega", "rad_per_s")],
-    )
+    rename_units(DataFrame::new(n, cols)?, &[("pos", "m"), ("vel", "m_per_s"), ("omega", "rad_per_s")])
 }
 
 /// One contact snapshot as a frame: pair, normal, contact point, branch, forces, spring,
 /// overlap, sliding.
 pub fn contacts_frame(c: &v1::Contacts) -> PolarsResult<DataFrame> {
     let n = c.particle_i.len();
-    let kind: Vec<&str> = c
-        .partner_kind
-        .iter()
-        .map(|&k| {
-            if k == v1::PartnerKind::Wall as i32 {
-                "wall"
-            } else {
-                "particle"
-            }
-        })
-        .collect();
+    let kind: Vec<&str> =
+        c.partner_kind.iter().map(|&k| if k == v1::PartnerKind::Wall as i32 { "wall" } else { "particle" }).collect();
     let mut cols = vec![
         Column::new("time_s".into(), vec![c.time_s; n]),
         Column::new("step".into(), vec![c.step; n]),
@@ -91,13 +73,7 @@ pub fn contacts_frame(c: &v1::Contacts) -> PolarsResult<DataFrame> {
     cols.push(Column::new("sliding".into(), c.sliding.clone()));
     rename_units(
         DataFrame::new(n, cols)?,
-        &[
-            ("contact_point", "m"),
-            ("branch", "m"),
-            ("f_normal", "N"),
-            ("f_tangential", "N"),
-            ("spring", "m"),
-        ],
+        &[("contact_point", "m"), ("branch", "m"), ("f_normal", "N"), ("f_tangential", "N"), ("spring", "m")],
     )
 }
 

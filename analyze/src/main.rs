@@ -6,12 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use shearcell_analyze::export::{Format, Selection, What, export};
 
-const LONG_VERSION: &str = concat!(
-    env!("CARGO_PKG_VERSION"),
-    " (git ",
-    env!("SHEARCELL_GIT_REV"),
-    ")"
-);
+const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("SHEARCELL_GIT_REV"), ")");
 
 /// shearcell analysis: reads MCAP logs written by `sim` and writes tables (CSV, Parquet).
 ///
@@ -104,19 +99,13 @@ fn real_main() -> anyhow::Result<()> {
                     shearcell_proto::v1::StopReason::try_from(s.reason).unwrap_or_default(),
                     s.detail
                 ),
-                (_, _, Some(at)) => println!(
-                    "ended: file cut off at byte {at} (every complete chunk before it was read)"
-                ),
+                (_, _, Some(at)) => {
+                    println!("ended: file cut off at byte {at} (every complete chunk before it was read)")
+                }
                 _ => println!("ended: no stop event"),
             }
         }
-        Command::Export {
-            log,
-            what,
-            snapshots,
-            out,
-            format,
-        } => {
+        Command::Export { log, what, snapshots, out, format } => {
             let format = match format {
                 Some(FormatArg::Csv) => Format::Csv,
                 Some(FormatArg::Parquet) => Format::Parquet,
@@ -127,12 +116,7 @@ fn real_main() -> anyhow::Result<()> {
                 WhatArg::Contacts => What::Contacts,
             };
             let s = export(&log, &out, what, snapshots, format)?;
-            eprintln!(
-                "analyze: wrote {} rows from {} snapshots to {}",
-                s.rows,
-                s.snapshots,
-                out.display()
-            );
+            eprintln!("analyze: wrote {} rows from {} snapshots to {}", s.rows, s.snapshots, out.display());
         }
     }
     Ok(())

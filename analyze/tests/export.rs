@@ -8,11 +8,7 @@ use shearcell_proto::{LogWriter, v1};
 
 fn write_log(path: &std::path::Path) {
     let mut w = LogWriter::create(path).unwrap();
-    w.write_scene(&v1::Scene {
-        name: "t".into(),
-        ..Default::default()
-    })
-    .unwrap();
+    w.write_scene(&v1::Scene { name: "t".into(), ..Default::default() }).unwrap();
     for s in 0..5u64 {
         let t = s as f64 * 0.1;
         w.write_particles(&v1::ParticleStates {
@@ -47,17 +43,9 @@ fn write_log(path: &std::path::Path) {
 #[test]
 fn selection_parses_keywords_and_ranges() {
     assert_eq!("last".parse::<Selection>().unwrap(), Selection::Last);
-    assert_eq!(
-        "0.1:0.3".parse::<Selection>().unwrap(),
-        Selection::Range(0.1, 0.3)
-    );
+    assert_eq!("0.1:0.3".parse::<Selection>().unwrap(), Selection::Range(0.1, 0.3));
     assert!("0.3:0.1".parse::<Selection>().is_err());
-    assert!(
-        "sometimes"
-            .parse::<Selection>()
-            .unwrap_err()
-            .contains("expected first, last, all")
-    );
+    assert!("sometimes".parse::<Selection>().unwrap_err().contains("expected first, last, all"));
 }
 
 #[test]
@@ -66,20 +54,9 @@ fn export_particles_range_to_csv() {
     let log = dir.path().join("a.mcap");
     write_log(&log);
     let out = dir.path().join("p.csv");
-    let s = export(
-        &log,
-        &out,
-        What::Particles,
-        Selection::Range(0.1, 0.3),
-        Format::Csv,
-    )
-    .unwrap();
+    let s = export(&log, &out, What::Particles, Selection::Range(0.1, 0.3), Format::Csv).unwrap();
     assert_eq!((s.snapshots, s.rows), (3, 6));
-    let df = CsvReadOptions::default()
-        .try_into_reader_with_file_path(Some(out))
-        .unwrap()
-        .finish()
-        .unwrap();
+    let df = CsvReadOptions::default().try_into_reader_with_file_path(Some(out)).unwrap().finish().unwrap();
     assert_eq!(df.height(), 6);
     let x = df.column("pos_x_m").unwrap().f64().unwrap();
     assert_eq!(x.get(0), Some(0.1));
@@ -94,17 +71,9 @@ fn export_last_contacts_to_parquet() {
     let out = dir.path().join("c.parquet");
     let s = export(&log, &out, What::Contacts, Selection::Last, Format::Parquet).unwrap();
     assert_eq!((s.snapshots, s.rows), (1, 1));
-    let df = ParquetReader::new(File::open(&out).unwrap())
-        .finish()
-        .unwrap();
-    assert_eq!(
-        df.column("f_normal_z_N").unwrap().f64().unwrap().get(0),
-        Some(4.0)
-    );
-    assert_eq!(
-        df.column("partner_kind").unwrap().str().unwrap().get(0),
-        Some("wall")
-    );
+    let df = ParquetReader::new(File::open(&out).unwrap()).finish().unwrap();
+    assert_eq!(df.column("f_normal_z_N").unwrap().f64().unwrap().get(0), Some(4.0));
+    assert_eq!(df.column("partner_kind").unwrap().str().unwrap().get(0), Some("wall"));
     assert_eq!(df.column("step").unwrap().u64().unwrap().get(0), Some(40));
 }
 
@@ -114,14 +83,6 @@ fn export_with_no_matching_snapshot_is_an_error() {
     let log = dir.path().join("a.mcap");
     write_log(&log);
     let out = dir.path().join("none.csv");
-    let e = export(
-        &log,
-        &out,
-        What::Particles,
-        Selection::Range(5.0, 6.0),
-        Format::Csv,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = export(&log, &out, What::Particles, Selection::Range(5.0, 6.0), Format::Csv).unwrap_err().to_string();
     assert!(e.contains("no /particles snapshot matches"), "{e}");
 }

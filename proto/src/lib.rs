@@ -22,8 +22,7 @@ pub mod v1 {
 }
 
 /// Binary `FileDescriptorSet` (with imports) of the log's `.proto` files.
-pub const DESCRIPTOR_SET: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/shearcell_descriptor.bin"));
+pub const DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shearcell_descriptor.bin"));
 
 /// Version of the log format written into `Scene.format_version`.
 pub const FORMAT_VERSION: u32 = 1;
@@ -42,13 +41,7 @@ pub enum Topic {
 }
 
 impl Topic {
-    pub const ALL: [Topic; 5] = [
-        Topic::Scene,
-        Topic::Events,
-        Topic::Particles,
-        Topic::Contacts,
-        Topic::Checkpoint,
-    ];
+    pub const ALL: [Topic; 5] = [Topic::Scene, Topic::Events, Topic::Particles, Topic::Contacts, Topic::Checkpoint];
 
     /// MCAP topic name.
     pub fn name(self) -> &'static str {
@@ -79,9 +72,5 @@ impl Topic {
 
 /// Simulation time [s] to MCAP `log_time` [ns], rounded to the nearest nanosecond.
 pub fn time_to_ns(time_s: f64) -> u64 {
-    if time_s <= 0.0 {
-        0
-    } else {
-        (time_s * 1e9).round() as u64
-    }
+    if time_s <= 0.0 { 0 } else { (time_s * 1e9).round() as u64 }
 }

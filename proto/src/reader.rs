@@ -22,29 +22,13 @@ const MAX_RECORD_LEN: u64 = 1 << 34;
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     #[error("cannot open log {path}: {source}")]
-    Open {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Open { path: PathBuf, source: std::io::Error },
     #[error("cannot read log {path} at byte {offset}: {source}")]
-    Io {
-        path: PathBuf,
-        offset: u64,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, offset: u64, source: std::io::Error },
     #[error("corrupt log {path} at byte {offset}: {detail}")]
-    Corrupt {
-        path: PathBuf,
-        offset: u64,
-        detail: String,
-    },
+    Corrupt { path: PathBuf, offset: u64, detail: String },
     #[error("log {path}: cannot decode {topic} message in the record at byte {offset}: {source}")]
-    Decode {
-        path: PathBuf,
-        offset: u64,
-        topic: &'static str,
-        source: prost::DecodeError,
-    },
+    Decode { path: PathBuf, offset: u64, topic: &'static str, source: prost::DecodeError },
 }
 
 /// One message of a log.
@@ -86,27 +70,15 @@ pub struct LogReader {
 
 impl std::fmt::Debug for LogReader {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LogReader")
-            .field("path", &self.path)
-            .field("offset", &self.offset)
-            .finish_non_exhaustive()
+        f.debug_struct("LogReader").field("path", &self.path).field("offset", &self.offset).finish_non_exhaustive()
     }
 }
 
 impl LogReader {
     /// Opens `path` and checks the MCAP magic.
     pub fn open(path: &Path) -> Result<Self, ReadError> {
-        let file = File::open(path).map_err(|source| ReadError::Open {
-            path: path.to_owned(),
-            source,
-        })?;
-        let file_len = file
-            .metadata()
-            .map_err(|source| ReadError::Open {
-                path: path.to_owned(),
-                source,
-            })?
-            .len();
+        let file = File::open(path).map_err(|source| ReadError::Open { path: path.to_owned(), source })?;
+        let file_len = file.metadata().map_err(|source| ReadError::Open { path: path.to_owned(), source })?.len();
         let mut reader = Self {
             path: path.to_owned(),
             input: BufReader::with_capacity(1 << 20, file),
@@ -145,11 +117,7 @@ impl LogReader {
     }
 
     fn corrupt(&self, offset: u64, detail: String) -> ReadError {
-        ReadError::Corrupt {
-            path: self.path.clone(),
-            offset,
-            detail,
-        }
+        ReadError::Corrupt { path: self.path.clone(), offset, detail }
     }
 
     fn read_up_to(&mut self, buf: &mut [u8]) -> Result<usize, ReadError> {
@@ -160,11 +128,7 @@ impl LogReader {
                 Ok(n) => filled += n,
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(source) => {
-                    return Err(ReadError::Io {
-                        path: self.path.clone(),
-                        offset: self.offset,
-                        source,
-                    });
+                    return Err(ReadError::Io { path: self.path.clone(), offset: self.offset, source });
                 }
             }
         }
@@ -173,10 +137,7 @@ impl LogReader {
     }
 
     /// Decodes a message of the expected type, with the file and offset in any error.
-    pub fn decode<M: prost::Message + Default>(
-        &self,
-        message: &LogMessage,
-    ) -> Result<M, ReadError> {
+    pub fn decode<M: prost::Message + Default>(&self, message: &LogMessage) -> Result<M, ReadError> {
         M::decode(message.data.as_slice()).map_err(|source| ReadError::Decode {
             path: self.path.clone(),
             offset: message.record_offset,
@@ -213,16 +174,10 @@ impl LogReader {
         let opcode = header[0];
         let len = u64::from_le_bytes(header[1..9].try_into().expect("8 bytes"));
         if !(op::HEADER..=op::DATA_END).contains(&opcode) && opcode < 0x80 {
-            return Err(self.corrupt(
-                record_offset,
-                format!("unknown record opcode {opcode:#04x}"),
-            ));
+            return Err(self.corrupt(record_offset, format!("unknown record opcode {opcode:#04x}")));
         }
         if len > MAX_RECORD_LEN {
-            return Err(self.corrupt(
-                record_offset,
-                format!("record length {len} bytes is implausible"),
-            ));
+            return Err(self.corrupt(record_offset, format!("record length {len} bytes is implausible")));
         }
         if len > remaining - RECORD_HEADER_LEN {
             // The file ends inside this record: it was cut off while being written.
@@ -257,51 +212,29 @@ impl LogReader {
         }
     }
 
-    fn read_chunk(
-        &mut self,
-        record_offset: u64,
-        record_len: u64,
-        body: &[u8],
-    ) -> Result<(), ReadError> {
+    fn read_chunk(&mut self, record_offset: u64, record_len: u64, body: &[u8]) -> Result<(), ReadError> {
         let record = mcap::read::parse_record(op::CHUNK, body)
             .map_err(|e| self.corrupt(record_offset, format!("bad chunk record: {e}")))?;
         let Record::Chunk { header, data } = record else {
             return Err(self.corrupt(record_offset, "chunk opcode without a chunk".into()));
         };
         if header.uncompressed_size > MAX_RECORD_LEN {
-            return Err(self.corrupt(
-                record_offset,
-                format!(
-                    "chunk claims {} uncompressed bytes",
-                    header.uncompressed_size
-                ),
-            ));
+            return Err(
+                self.corrupt(record_offset, format!("chunk claims {} uncompressed bytes", header.uncompressed_size))
+            );
         }
         let plain: Vec<u8> = match header.compression.as_str() {
             "" => data.into_owned(),
-            "zstd" => {
-                zstd::bulk::decompress(&data, header.uncompressed_size as usize).map_err(|e| {
-                    self.corrupt(
-                        record_offset,
-                        format!("zstd chunk does not decompress: {e}"),
-                    )
-                })?
-            }
+            "zstd" => zstd::bulk::decompress(&data, header.uncompressed_size as usize)
+                .map_err(|e| self.corrupt(record_offset, format!("zstd chunk does not decompress: {e}")))?,
             other => {
-                return Err(self.corrupt(
-                    record_offset,
-                    format!("unsupported chunk compression `{other}`"),
-                ));
+                return Err(self.corrupt(record_offset, format!("unsupported chunk compression `{other}`")));
             }
         };
         if plain.len() as u64 != header.uncompressed_size {
             return Err(self.corrupt(
                 record_offset,
-                format!(
-                    "chunk decompressed to {} bytes, header says {}",
-                    plain.len(),
-                    header.uncompressed_size
-                ),
+                format!("chunk decompressed to {} bytes, header says {}", plain.len(), header.uncompressed_size),
             ));
         }
         if header.uncompressed_crc != 0 {
@@ -309,42 +242,28 @@ impl LogReader {
             if crc != header.uncompressed_crc {
                 return Err(self.corrupt(
                     record_offset,
-                    format!(
-                        "chunk CRC mismatch (stored {:08x}, computed {crc:08x})",
-                        header.uncompressed_crc
-                    ),
+                    format!("chunk CRC mismatch (stored {:08x}, computed {crc:08x})", header.uncompressed_crc),
                 ));
             }
         }
         self.summary.chunks += 1;
         for record in mcap::read::LinearReader::sans_magic(&plain) {
-            let record = record.map_err(|e| {
-                self.corrupt(record_offset, format!("bad record inside chunk: {e}"))
-            })?;
+            let record = record.map_err(|e| self.corrupt(record_offset, format!("bad record inside chunk: {e}")))?;
             self.handle_record(record_offset, record_len, record)?;
         }
         Ok(())
     }
 
-    fn handle_record(
-        &mut self,
-        record_offset: u64,
-        record_len: u64,
-        record: Record<'_>,
-    ) -> Result<(), ReadError> {
+    fn handle_record(&mut self, record_offset: u64, record_len: u64, record: Record<'_>) -> Result<(), ReadError> {
         match record {
             Record::Channel(channel) => {
-                self.channels
-                    .insert(channel.id, Topic::from_name(&channel.topic));
+                self.channels.insert(channel.id, Topic::from_name(&channel.topic));
             }
             Record::Message { header, data } => {
                 let Some(topic) = self.channels.get(&header.channel_id) else {
                     return Err(self.corrupt(
                         record_offset,
-                        format!(
-                            "message on channel {} that was never declared",
-                            header.channel_id
-                        ),
+                        format!("message on channel {} that was never declared", header.channel_id),
                     ));
                 };
                 // Channels of other tools are skipped.

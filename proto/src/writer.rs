@@ -16,15 +16,9 @@ const CHUNK_SIZE_BYTES: u64 = 4 << 20;
 #[derive(Debug, thiserror::Error)]
 pub enum WriteError {
     #[error("cannot create log file {path}: {source}")]
-    Create {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Create { path: PathBuf, source: std::io::Error },
     #[error("cannot write log file {path}: {source}")]
-    Mcap {
-        path: PathBuf,
-        source: mcap::McapError,
-    },
+    Mcap { path: PathBuf, source: mcap::McapError },
 }
 
 /// Writes a log: one channel per [`Topic`], zstd chunks, protobuf schemas.
@@ -37,23 +31,15 @@ pub struct LogWriter {
 
 impl std::fmt::Debug for LogWriter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LogWriter")
-            .field("path", &self.path)
-            .finish_non_exhaustive()
+        f.debug_struct("LogWriter").field("path", &self.path).finish_non_exhaustive()
     }
 }
 
 impl LogWriter {
     /// Creates (truncates) `path` and writes the header, schemas and channels.
     pub fn create(path: &Path) -> Result<Self, WriteError> {
-        let file = File::create(path).map_err(|source| WriteError::Create {
-            path: path.to_owned(),
-            source,
-        })?;
-        let mcap_err = |source| WriteError::Mcap {
-            path: path.to_owned(),
-            source,
-        };
+        let file = File::create(path).map_err(|source| WriteError::Create { path: path.to_owned(), source })?;
+        let mcap_err = |source| WriteError::Mcap { path: path.to_owned(), source };
         let mut inner = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_threads(0)
@@ -64,20 +50,11 @@ impl LogWriter {
             .map_err(mcap_err)?;
         let mut channels = BTreeMap::new();
         for topic in Topic::ALL {
-            let schema = inner
-                .add_schema(topic.schema_name(), "protobuf", DESCRIPTOR_SET)
-                .map_err(mcap_err)?;
-            let channel = inner
-                .add_channel(schema, topic.name(), "protobuf", &BTreeMap::new())
-                .map_err(mcap_err)?;
+            let schema = inner.add_schema(topic.schema_name(), "protobuf", DESCRIPTOR_SET).map_err(mcap_err)?;
+            let channel = inner.add_channel(schema, topic.name(), "protobuf", &BTreeMap::new()).map_err(mcap_err)?;
             channels.insert(topic, channel);
         }
-        Ok(Self {
-            path: path.to_owned(),
-            inner: Some(inner),
-            channels,
-            sequence: 0,
-        })
+        Ok(Self { path: path.to_owned(), inner: Some(inner), channels, sequence: 0 })
     }
 
     pub fn path(&self) -> &Path {
@@ -85,10 +62,7 @@ impl LogWriter {
     }
 
     fn err(&self, source: mcap::McapError) -> WriteError {
-        WriteError::Mcap {
-            path: self.path.clone(),
-            source,
-        }
+        WriteError::Mcap { path: self.path.clone(), source }
     }
 
     fn writer(&mut self) -> &mut mcap::Writer<BufWriter<File>> {
@@ -113,19 +87,10 @@ impl LogWriter {
         let mut metadata = BTreeMap::new();
         metadata.insert("toml".to_owned(), scene.scene_toml.clone());
         metadata.insert("source".to_owned(), scene.scene_source.clone());
-        metadata.insert(
-            "software_version".to_owned(),
-            scene.software_version.clone(),
-        );
+        metadata.insert("software_version".to_owned(), scene.software_version.clone());
         metadata.insert("git_revision".to_owned(), scene.git_revision.clone());
-        metadata.insert(
-            "format_version".to_owned(),
-            scene.format_version.to_string(),
-        );
-        let record = mcap::records::Metadata {
-            name: SCENE_METADATA_NAME.to_owned(),
-            metadata,
-        };
+        metadata.insert("format_version".to_owned(), scene.format_version.to_string());
+        let record = mcap::records::Metadata { name: SCENE_METADATA_NAME.to_owned(), metadata };
         let res = self.writer().write_metadata(&record);
         res.map_err(|e| self.err(e))?;
         self.write_raw(Topic::Scene, 0.0, &scene.encode_to_vec())
@@ -144,11 +109,7 @@ impl LogWriter {
     }
 
     pub fn write_checkpoint(&mut self, checkpoint: &v1::Checkpoint) -> Result<(), WriteError> {
-        self.write_raw(
-            Topic::Checkpoint,
-            checkpoint.time_s,
-            &checkpoint.encode_to_vec(),
-        )
+        self.write_raw(Topic::Checkpoint, checkpoint.time_s, &checkpoint.encode_to_vec())
     }
 
     /// Closes the current chunk and flushes it to the file: everything written so far survives

@@ -23,9 +23,7 @@ fn write_log(path: &Path) {
             time_s: s as f64 * 0.01,
             step: s as u64 * 100,
             id: (0..n).collect(),
-            position_m: (0..3 * n)
-                .map(|k| (k as f64 * 0.37 + s as f64).sin())
-                .collect(),
+            position_m: (0..3 * n).map(|k| (k as f64 * 0.37 + s as f64).sin()).collect(),
             velocity_m_per_s: (0..3 * n).map(|k| (k as f64 * 0.11).cos()).collect(),
             angular_velocity_rad_per_s: vec![0.5; 3 * n as usize],
         };
@@ -33,9 +31,7 @@ fn write_log(path: &Path) {
         w.write_event(&v1::Event {
             time_s: states.time_s,
             step: states.step,
-            kind: Some(v1::event::Kind::CheckpointWritten(v1::CheckpointWritten {
-                step: states.step,
-            })),
+            kind: Some(v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step: states.step })),
         })
         .unwrap();
         w.flush().unwrap();
@@ -43,15 +39,7 @@ fn write_log(path: &Path) {
     w.finish().unwrap();
 }
 
-fn read_all(
-    path: &Path,
-) -> Result<
-    (
-        Vec<shearcell_proto::LogMessage>,
-        shearcell_proto::ReadSummary,
-    ),
-    ReadError,
-> {
+fn read_all(path: &Path) -> Result<(Vec<shearcell_proto::LogMessage>, shearcell_proto::ReadSummary), ReadError> {
     let mut r = LogReader::open(path)?;
     let mut out = Vec::new();
     while let Some(m) = r.next_message()? {
@@ -89,9 +77,7 @@ fn topic_filter_skips_other_channels() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("a.mcap");
     write_log(&path);
-    let mut r = LogReader::open(&path)
-        .unwrap()
-        .with_topics(&[Topic::Events]);
+    let mut r = LogReader::open(&path).unwrap().with_topics(&[Topic::Events]);
     let mut n = 0;
     while let Some(m) = r.next_message().unwrap() {
         assert_eq!(m.topic, Topic::Events);
@@ -112,18 +98,10 @@ fn cut_file_yields_every_complete_chunk() {
         let cut = dir.path().join(format!("cut{fraction}.mcap"));
         std::fs::write(&cut, &bytes[..cut_at]).unwrap();
         let (msgs, summary) = read_all(&cut).unwrap_or_else(|e| panic!("cut at {fraction}: {e}"));
-        let expected: Vec<_> = full
-            .iter()
-            .filter(|m| m.record_offset + m.record_len <= cut_at as u64)
-            .collect();
+        let expected: Vec<_> = full.iter().filter(|m| m.record_offset + m.record_len <= cut_at as u64).collect();
         assert!(!summary.complete);
         assert!(summary.truncated_at.is_some());
-        assert!(
-            expected.len() > 5 && expected.len() < full.len(),
-            "{} of {}",
-            expected.len(),
-            full.len()
-        );
+        assert!(expected.len() > 5 && expected.len() < full.len(), "{} of {}", expected.len(), full.len());
         assert_eq!(msgs.len(), expected.len(), "cut at {fraction}");
         for (a, b) in msgs.iter().zip(&expected) {
             assert_eq!(a.data, b.data);
@@ -152,10 +130,7 @@ fn flipped_bytes_give_error_naming_file_and_offset() {
         ReadError::Corrupt { offset, .. } => assert_eq!(offset, target),
         other => panic!("expected Corrupt, got {other:?}"),
     }
-    assert!(
-        text.contains("flipped.mcap") && text.contains(&format!("at byte {target}")),
-        "{text}"
-    );
+    assert!(text.contains("flipped.mcap") && text.contains(&format!("at byte {target}")), "{text}");
 }
 
 #[test]
@@ -163,20 +138,10 @@ fn not_an_mcap_file_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let empty = dir.path().join("empty.mcap");
     std::fs::write(&empty, b"").unwrap();
-    assert!(
-        LogReader::open(&empty)
-            .unwrap_err()
-            .to_string()
-            .contains("empty file")
-    );
+    assert!(LogReader::open(&empty).unwrap_err().to_string().contains("empty file"));
     let text = dir.path().join("text.mcap");
     std::fs::write(&text, b"hello, this is not a log").unwrap();
-    assert!(
-        LogReader::open(&text)
-            .unwrap_err()
-            .to_string()
-            .contains("bad magic")
-    );
+    assert!(LogReader::open(&text).unwrap_err().to_string().contains("bad magic"));
 }
 
 #[test]

@@ -49,20 +49,13 @@ fn forces_csv(sim: &Simulation, path: &PathBuf) -> anyhow::Result<()> {
             }
         }
     }
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("create {}", path.display()))?,
-    );
+    let mut f =
+        std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("create {}", path.display()))?);
     writeln!(f, "id,fx,fy,fz,tx,ty,tz,scale,fresh_sliding,wall_contact")?;
     for i in 0..n {
         let (fo, t): (DVec3, DVec3) = (p.force[i], p.torque[i]);
-        let row = [fo.x, fo.y, fo.z, t.x, t.y, t.z, scale[i]]
-            .map(|v| format!("{v:e}"))
-            .join(",");
-        writeln!(
-            f,
-            "{},{row},{},{}",
-            p.id[i], flag[i] as u8, on_wall[i] as u8
-        )?;
+        let row = [fo.x, fo.y, fo.z, t.x, t.y, t.z, scale[i]].map(|v| format!("{v:e}")).join(",");
+        writeln!(f, "{},{row},{},{}", p.id[i], flag[i] as u8, on_wall[i] as u8)?;
     }
     Ok(())
 }
@@ -78,11 +71,7 @@ fn main() -> anyhow::Result<()> {
             None => Ok(default),
         }
     };
-    let (steps, dump_step, thermo) = (
-        get("--steps", 2000)?,
-        get("--dump-step", 10)?,
-        get("--thermo", 500)?,
-    );
+    let (steps, dump_step, thermo) = (get("--steps", 2000)?, get("--dump-step", 10)?, get("--thermo", 500)?);
     let spec = load_scene_file(&PathBuf::from(&args[0]))?;
     let out = PathBuf::from(&args[1]);
     std::fs::create_dir_all(&out)?;
@@ -90,10 +79,7 @@ fn main() -> anyhow::Result<()> {
     sim.ensure_forces();
     forces_csv(&sim, &out.join("forces-step0.csv"))?;
     let mut table = std::io::BufWriter::new(std::fs::File::create(out.join("thermo.csv"))?);
-    writeln!(
-        table,
-        "step,ke_translational_j,ke_rotational_j,pair_contacts,coordination"
-    )?;
+    writeln!(table, "step,ke_translational_j,ke_rotational_j,pair_contacts,coordination")?;
     let started = std::time::Instant::now();
     loop {
         if sim.step == dump_step {

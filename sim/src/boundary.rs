@@ -13,11 +13,7 @@ pub struct PeriodicBox {
 
 impl PeriodicBox {
     pub fn new(min: DVec3, max: DVec3, periodic: [bool; 3]) -> Self {
-        Self {
-            min,
-            len: max - min,
-            periodic,
-        }
+        Self { min, len: max - min, periodic }
     }
 
     pub fn any_periodic(&self) -> bool {

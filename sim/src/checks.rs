@@ -26,11 +26,7 @@ pub struct DerivedNumbers {
 /// dt < 2 m_r/γ_n (the velocity update must not overshoot); the smaller one [s].
 pub fn stability_limit(kn: f64, gamma_n: f64, m_r: f64) -> f64 {
     let spring = 2.0 * (m_r / kn).sqrt();
-    let dashpot = if gamma_n > 0.0 {
-        2.0 * m_r / gamma_n
-    } else {
-        f64::INFINITY
-    };
+    let dashpot = if gamma_n > 0.0 { 2.0 * m_r / gamma_n } else { f64::INFINITY };
     spring.min(dashpot)
 }
 

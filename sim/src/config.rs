@@ -25,27 +25,15 @@ pub const DEFAULT_SKIN_OVER_RADIUS_MAX: f64 = 0.2;
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     #[error("{file}: cannot read: {source}")]
-    Io {
-        file: String,
-        source: std::io::Error,
-    },
+    Io { file: String, source: std::io::Error },
     #[error("{file}: {message}")]
     Syntax { file: String, message: String },
     #[error("{file}: field `{field}` = {value}: {allowed}")]
-    Range {
-        file: String,
-        field: String,
-        value: String,
-        allowed: String,
-    },
+    Range { file: String, field: String, value: String, allowed: String },
     #[error("{file}: {message}")]
     Invalid { file: String, message: String },
     #[error("{file}, line {line}: {message}")]
-    Csv {
-        file: String,
-        line: u64,
-        message: String,
-    },
+    Csv { file: String, line: u64, message: String },
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -109,6 +97,22 @@ pub struct RawContact {
     pub gamma_t: Option<f64>,
     pub mu: f64,
     pub no_attraction: Option<bool>,
+    /// Rolling resistance (off when absent).
+    pub rolling: Option<RawResistance>,
+    /// Torsion resistance (off when absent).
+    pub torsion: Option<RawResistance>,
+}
+
+/// A spring-dashpot-slider on the relative rotation (rolling or torsion).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawResistance {
+    /// Stiffness [N/m].
+    pub k: f64,
+    /// Viscosity [kg/s] (default 0).
+    pub gamma: Option<f64>,
+    /// Coulomb-like limit: |f| <= mu f_n.
+    pub mu: f64,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -174,6 +178,21 @@ pub struct ContactParams {
     pub mu: f64,
     /// Clip the normal force at zero (no attractive dashpot force).
     pub no_attraction: bool,
+    /// Rolling resistance (Luding 2008 eqs. 9–11), off by default as in the paper.
+    pub rolling: Option<ResistanceParams>,
+    /// Torsion resistance (Luding 2008 eqs. 12–14), off by default as in the paper.
+    pub torsion: Option<ResistanceParams>,
+}
+
+/// Constants of a rolling or torsion spring-dashpot-slider (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResistanceParams {
+    /// Stiffness [N/m].
+    pub k: f64,
+    /// Viscosity [kg/s].
+    pub gamma: f64,
+    /// Limit coefficient [1]: |f| <= mu f_n.
+    pub mu: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -259,10 +278,7 @@ impl Checker<'_> {
         }
     }
     fn invalid(&self, message: String) -> ConfigError {
-        ConfigError::Invalid {
-            file: self.file.to_owned(),
-            message,
-        }
+        ConfigError::Invalid { file: self.file.to_owned(), message }
     }
     fn positive(&self, field: &str, v: f64, unit: &str) -> Result<f64, ConfigError> {
         if v.is_finite() && v > 0.0 {
@@ -291,10 +307,7 @@ impl Checker<'_> {
 /// file's folder.
 pub fn load_scene_file(path: &Path) -> Result<SceneSpec, ConfigError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-        file: file.clone(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { file: file.clone(), source })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     parse_scene(&text, &file, &base)
 }
@@ -302,31 +315,17 @@ pub fn load_scene_file(path: &Path) -> Result<SceneSpec, ConfigError> {
 /// Parses and checks scene text; `file` names it in errors, `base` resolves relative paths.
 pub fn parse_scene(text: &str, file: &str, base: &Path) -> Result<SceneSpec, ConfigError> {
     if text.trim().is_empty() {
-        return Err(ConfigError::Invalid {
-            file: file.to_owned(),
-            message: "empty scene file".into(),
-        });
+        return Err(ConfigError::Invalid { file: file.to_owned(), message: "empty scene file".into() });
     }
-    let raw: RawScene = toml::from_str(text).map_err(|e| ConfigError::Syntax {
-        file: file.to_owned(),
-        message: e.to_string().trim_end().to_owned(),
-    })?;
+    let raw: RawScene = toml::from_str(text)
+        .map_err(|e| ConfigError::Syntax { file: file.to_owned(), message: e.to_string().trim_end().to_owned() })?;
     check_scene(raw, text, file, base)
 }
 
-fn check_scene(
-    raw: RawScene,
-    text: &str,
-    file: &str,
-    base: &Path,
-) -> Result<SceneSpec, ConfigError> {
+fn check_scene(raw: RawScene, text: &str, file: &str, base: &Path) -> Result<SceneSpec, ConfigError> {
     let c = Checker { file };
     if raw.version != SCENE_VERSION {
-        return Err(c.range(
-            "version",
-            raw.version,
-            &format!("this build reads scene version {SCENE_VERSION}"),
-        ));
+        return Err(c.range("version", raw.version, &format!("this build reads scene version {SCENE_VERSION}")));
     }
     let time_step = match (raw.time.dt, raw.time.dt_over_tc) {
         (Some(_), Some(_)) => {
@@ -366,6 +365,14 @@ fn check_scene(
     if mu > 0.0 && kt == 0.0 {
         return Err(c.range("contact.kt", kt, "must be > 0 when contact.mu > 0 [N/m]"));
     }
+    let resistance = |name: &str, r: &Option<RawResistance>| -> Result<Option<ResistanceParams>, ConfigError> {
+        let Some(r) = r else { return Ok(None) };
+        Ok(Some(ResistanceParams {
+            k: c.positive(&format!("contact.{name}.k"), r.k, "N/m")?,
+            gamma: r.gamma.map_or(Ok(0.0), |g| c.non_negative(&format!("contact.{name}.gamma"), g, "kg/s"))?,
+            mu: c.positive(&format!("contact.{name}.mu"), r.mu, "1")?,
+        }))
+    };
     let contact = ContactParams {
         kn,
         kt,
@@ -373,6 +380,8 @@ fn check_scene(
         gamma_t,
         mu,
         no_attraction: raw.contact.no_attraction.unwrap_or(true),
+        rolling: resistance("rolling", &raw.contact.rolling)?,
+        torsion: resistance("torsion", &raw.contact.torsion)?,
     };
     let gravity = c.finite_vec("gravity", raw.gravity.unwrap_or([0.0, 0.0, -9.81]))?;
     let domain_min = c.finite_vec("domain.min", raw.domain.min)?;
@@ -390,34 +399,19 @@ fn check_scene(
             "x" => periodic[0] = true,
             "y" => periodic[1] = true,
             other => {
-                return Err(c.range(
-                    "domain.periodic",
-                    format!("\"{other}\""),
-                    "allowed entries: \"x\", \"y\"",
-                ));
+                return Err(c.range("domain.periodic", format!("\"{other}\""), "allowed entries: \"x\", \"y\""));
             }
         }
     }
-    let skin = raw
-        .neighbor
-        .skin
-        .map(|s| c.positive("neighbor.skin", s, "m"))
-        .transpose()?;
+    let skin = raw.neighbor.skin.map(|s| c.positive("neighbor.skin", s, "m")).transpose()?;
     let mut walls = Vec::new();
     for (k, w) in raw.walls.iter().enumerate() {
         let point = c.finite_vec(&format!("walls[{k}].point"), w.point)?;
         let normal = c.finite_vec(&format!("walls[{k}].normal"), w.normal)?;
         if normal.length() < 1e-12 {
-            return Err(c.range(
-                &format!("walls[{k}].normal"),
-                format!("{:?}", w.normal),
-                "must be a non-zero vector",
-            ));
+            return Err(c.range(&format!("walls[{k}].normal"), format!("{:?}", w.normal), "must be a non-zero vector"));
         }
-        let velocity = c.finite_vec(
-            &format!("walls[{k}].velocity"),
-            w.velocity.unwrap_or([0.0; 3]),
-        )?;
+        let velocity = c.finite_vec(&format!("walls[{k}].velocity"), w.velocity.unwrap_or([0.0; 3]))?;
         walls.push(WallSpec {
             name: w.name.clone().unwrap_or_else(|| format!("wall{k}")),
             point,
@@ -427,10 +421,9 @@ fn check_scene(
     }
     let particles = match (&raw.particles.file, &raw.particles.generate) {
         (Some(_), Some(_)) | (None, None) => {
-            return Err(c.invalid(
-                "`particles` needs exactly one of `file` (a CSV path) or `generate` (a table)"
-                    .into(),
-            ));
+            return Err(
+                c.invalid("`particles` needs exactly one of `file` (a CSV path) or `generate` (a table)".into())
+            );
         }
         (Some(f), None) => ParticleSource::File(base.join(f)),
         (None, Some(g)) => {
@@ -440,11 +433,7 @@ fn check_scene(
             let radius_min = c.positive("particles.generate.radius_min", g.radius_min, "m")?;
             let radius_max = c.positive("particles.generate.radius_max", g.radius_max, "m")?;
             if radius_max < radius_min {
-                return Err(c.range(
-                    "particles.generate.radius_max",
-                    radius_max,
-                    "must be >= radius_min [m]",
-                ));
+                return Err(c.range("particles.generate.radius_max", radius_max, "must be >= radius_min [m]"));
             }
             let region_min = c.finite_vec("particles.generate.region_min", g.region_min)?;
             let region_max = c.finite_vec("particles.generate.region_max", g.region_max)?;
@@ -455,9 +444,9 @@ fn check_scene(
                     "must exceed region_min in every component",
                 ));
             }
-            let velocity_spread = g.velocity_spread.map_or(Ok(0.0), |v| {
-                c.non_negative("particles.generate.velocity_spread", v, "m/s")
-            })?;
+            let velocity_spread = g
+                .velocity_spread
+                .map_or(Ok(0.0), |v| c.non_negative("particles.generate.velocity_spread", v, "m/s"))?;
             ParticleSource::Generate(GenerateSpec {
                 count: g.count as usize,
                 radius_min,

@@ -14,11 +14,11 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::boundary::PeriodicBox;
-use crate::contact::{Law, contact_velocity, pair_geometry, plane_geometry};
+use crate::contact::{Law, SpinSprings, contact_velocity, pair_geometry, plane_geometry, reduced_radius};
 use crate::neighbor::{PairList, PairOut};
 use crate::rng::Rng;
 use crate::state::{Kind, Particles};
-use crate::walls::{Wall, WallOut};
+use crate::walls::{Wall, WallOut, WallSprings};
 
 /// Everything that evolves, plus the constants of the step.
 #[derive(Debug, Clone)]
@@ -33,8 +33,8 @@ pub struct Simulation {
     /// Gravity [m/s²].
     pub gravity: DVec3,
     pub walls: Vec<Wall>,
-    /// Spring ξ [m] of particle p on wall w at `p * wall_stride + w`.
-    pub wall_springs: Vec<DVec3>,
+    /// Springs of particle p on wall w at `p * wall_stride + w`.
+    pub wall_springs: Vec<WallSprings>,
     pub wall_out: Vec<WallOut>,
     pub pbc: PeriodicBox,
     pub pairs: PairList,
@@ -62,10 +62,10 @@ impl Simulation {
             step: 0,
             gravity,
             walls,
-            wall_springs: vec![DVec3::ZERO; n * stride],
+            wall_springs: vec![WallSprings::default(); n * stride],
             wall_out: vec![WallOut::default(); n * stride],
             pbc,
-            pairs: PairList::new(skin),
+            pairs: PairList::new(skin, law.has_spin_resistance()),
             rng: Rng::seed_from(0),
             forces_valid: false,
         }
@@ -130,16 +130,12 @@ impl Simulation {
         let walls = &self.walls;
         let pbc = self.pbc;
         let p = &mut self.particles;
-        p.pos
-            .par_iter_mut()
-            .zip(p.vel.par_iter_mut())
-            .zip(p.kind.par_iter())
-            .for_each(|((x, v), kind)| {
-                if let Kind::Glued(w) = kind {
-                    *v = walls[*w as usize].velocity;
-                }
-                *x = pbc.wrap(*x + *v * dt);
-            });
+        p.pos.par_iter_mut().zip(p.vel.par_iter_mut()).zip(p.kind.par_iter()).for_each(|((x, v), kind)| {
+            if let Kind::Glued(w) = kind {
+                *v = walls[*w as usize].velocity;
+            }
+            *x = pbc.wrap(*x + *v * dt);
+        });
         for w in &mut self.walls {
             if w.moves() {
                 w.displacement += w.velocity * dt;
@@ -161,39 +157,19 @@ impl Simulation {
         let dt = spring_dt;
         let pbc = self.pbc;
         let p = &self.particles;
-        // Phase 1: every pair slot computes its own force and updates its own spring.
+        // Phase 1: every pair slot computes its own force and updates its own springs.
         let pairs = &mut self.pairs;
-        pairs
-            .i
-            .par_iter()
-            .zip(pairs.j.par_iter())
-            .zip(pairs.spring.par_iter_mut())
-            .zip(pairs.out.par_iter_mut())
-            .for_each(|(((&i, &j), spring), out)| {
-                let (i, j) = (i as usize, j as usize);
-                let r_ij = pbc.min_image(p.pos[i] - p.pos[j]);
-                match pair_geometry(r_ij, p.radius[i], p.radius[j]) {
-                    None => {
-                        *spring = DVec3::ZERO;
-                        *out = PairOut::default();
-                    }
-                    Some(g) => {
-                        let v_ij = contact_velocity(&g, p.vel[i], p.vel[j], p.omega[i], p.omega[j]);
-                        let r = law.evaluate(&g, v_ij, *spring, dt);
-                        *spring = r.spring;
-                        *out = PairOut {
-                            touching: true,
-                            sliding: r.sliding,
-                            overlap: g.overlap,
-                            n: g.n,
-                            f_normal: r.f_normal,
-                            f_tangential: r.f_tangential,
-                            torque_i: r.torque_i,
-                            torque_j: r.torque_j,
-                        };
-                    }
-                }
+        let zipped =
+            pairs.i.par_iter().zip(pairs.j.par_iter()).zip(pairs.spring.par_iter_mut()).zip(pairs.out.par_iter_mut());
+        if law.has_spin_resistance() {
+            zipped.zip(pairs.spin.par_iter_mut()).for_each(|((((&i, &j), spring), out), spin)| {
+                *out = pair_contact(&law, &pbc, p, (i as usize, j as usize), spring, Some(spin), dt);
             });
+        } else {
+            zipped.for_each(|(((&i, &j), spring), out)| {
+                *out = pair_contact(&law, &pbc, p, (i as usize, j as usize), spring, None, dt);
+            });
+        }
         // Phase 2: every particle gathers its pairs in CSR order, then its walls and gravity.
         let stride = self.walls.len().max(1);
         let nw = self.walls.len();
@@ -205,11 +181,7 @@ impl Simulation {
         p.force
             .par_iter_mut()
             .zip(p.torque.par_iter_mut())
-            .zip(
-                self.wall_springs
-                    .par_chunks_mut(stride)
-                    .zip(self.wall_out.par_chunks_mut(stride)),
-            )
+            .zip(self.wall_springs.par_chunks_mut(stride).zip(self.wall_out.par_chunks_mut(stride)))
             .enumerate()
             .for_each(|(a, ((force, torque), (wsprings, wouts)))| {
                 let mut f = mass[a] * gravity;
@@ -231,14 +203,17 @@ impl Simulation {
                     let wall = &walls[w];
                     match plane_geometry(pos[a], radius[a], wall.point(), wall.normal) {
                         None => {
-                            wsprings[w] = DVec3::ZERO;
+                            wsprings[w] = WallSprings::default();
                             wouts[w] = WallOut::default();
                         }
                         Some(g) => {
-                            let v_ij =
-                                contact_velocity(&g, vel[a], wall.velocity, omega[a], DVec3::ZERO);
-                            let r = law.evaluate(&g, v_ij, wsprings[w], dt);
-                            wsprings[w] = r.spring;
+                            let v_ij = contact_velocity(&g, vel[a], wall.velocity, omega[a], DVec3::ZERO);
+                            let r = law.evaluate(&g, v_ij, wsprings[w].tangential, dt);
+                            wsprings[w].tangential = r.spring;
+                            if law.has_spin_resistance() {
+                                let fn_mag = r.f_normal.dot(g.n);
+                                t += law.spin_torque(&g, radius[a], omega[a], fn_mag, &mut wsprings[w].spin, dt);
+                            }
                             wouts[w] = WallOut {
                                 touching: true,
                                 sliding: r.sliding,
@@ -259,43 +234,22 @@ impl Simulation {
 
     /// Number of touching contacts (pairs and walls).
     pub fn contact_count(&self) -> usize {
-        self.pairs.out.iter().filter(|o| o.touching).count()
-            + self.wall_out.iter().filter(|o| o.touching).count()
+        self.pairs.out.iter().filter(|o| o.touching).count() + self.wall_out.iter().filter(|o| o.touching).count()
     }
 
     /// Elastic energy stored in the normal springs, ½ k_n δ² [J].
     pub fn elastic_normal(&self) -> f64 {
         let kn = self.law.normal.kn;
-        let pp: f64 = self
-            .pairs
-            .out
-            .iter()
-            .filter(|o| o.touching)
-            .map(|o| 0.5 * kn * o.overlap * o.overlap)
-            .sum();
-        let pw: f64 = self
-            .wall_out
-            .iter()
-            .filter(|o| o.touching)
-            .map(|o| 0.5 * kn * o.overlap * o.overlap)
-            .sum();
+        let pp: f64 = self.pairs.out.iter().filter(|o| o.touching).map(|o| 0.5 * kn * o.overlap * o.overlap).sum();
+        let pw: f64 = self.wall_out.iter().filter(|o| o.touching).map(|o| 0.5 * kn * o.overlap * o.overlap).sum();
         pp + pw
     }
 
     /// Elastic energy stored in the tangential springs, ½ k_t |ξ|² [J].
     pub fn elastic_tangential(&self) -> f64 {
         let kt = self.law.tangential.kt;
-        let pp: f64 = self
-            .pairs
-            .spring
-            .iter()
-            .map(|s| 0.5 * kt * s.length_squared())
-            .sum();
-        let pw: f64 = self
-            .wall_springs
-            .iter()
-            .map(|s| 0.5 * kt * s.length_squared())
-            .sum();
+        let pp: f64 = self.pairs.spring.iter().map(|s| 0.5 * kt * s.length_squared()).sum();
+        let pw: f64 = self.wall_springs.iter().map(|s| 0.5 * kt * s.tangential.length_squared()).sum();
         pp + pw
     }
 
@@ -303,10 +257,7 @@ impl Simulation {
     /// is normal to the periodic axes).
     pub fn potential_gravity(&self) -> f64 {
         let p = &self.particles;
-        (0..p.len())
-            .filter(|&i| p.kind[i] == Kind::Free)
-            .map(|i| -p.mass[i] * self.gravity.dot(p.pos[i]))
-            .sum()
+        (0..p.len()).filter(|&i| p.kind[i] == Kind::Free).map(|i| -p.mass[i] * self.gravity.dot(p.pos[i])).sum()
     }
 
     /// Largest overlap relative to the smaller radius of the pair.
@@ -315,8 +266,7 @@ impl Simulation {
         let pp = (0..self.pairs.len())
             .filter(|&k| self.pairs.out[k].touching)
             .map(|k| {
-                self.pairs.out[k].overlap
-                    / p.radius[self.pairs.i[k] as usize].min(p.radius[self.pairs.j[k] as usize])
+                self.pairs.out[k].overlap / p.radius[self.pairs.i[k] as usize].min(p.radius[self.pairs.j[k] as usize])
             })
             .fold(0.0, f64::max);
         let stride = self.wall_stride();
@@ -328,5 +278,47 @@ impl Simulation {
             .map(|(k, o)| o.overlap / p.radius[k / stride])
             .fold(0.0, f64::max);
         pp.max(pw)
+    }
+}
+
+/// One particle pair's contact at the current state: force, torques, updated springs. Returns
+/// an empty result (and zeroes the springs) when the pair does not touch.
+#[inline]
+fn pair_contact(
+    law: &Law,
+    pbc: &PeriodicBox,
+    p: &Particles,
+    (i, j): (usize, usize),
+    spring: &mut DVec3,
+    spin: Option<&mut SpinSprings>,
+    dt: f64,
+) -> PairOut {
+    let r_ij = pbc.min_image(p.pos[i] - p.pos[j]);
+    let Some(g) = pair_geometry(r_ij, p.radius[i], p.radius[j]) else {
+        *spring = DVec3::ZERO;
+        if let Some(s) = spin {
+            *s = SpinSprings::default();
+        }
+        return PairOut::default();
+    };
+    let v_ij = contact_velocity(&g, p.vel[i], p.vel[j], p.omega[i], p.omega[j]);
+    let r = law.evaluate(&g, v_ij, *spring, dt);
+    *spring = r.spring;
+    let (mut torque_i, mut torque_j) = (r.torque_i, r.torque_j);
+    if let Some(s) = spin {
+        let a_red = reduced_radius(p.radius[i], p.radius[j]);
+        let t = law.spin_torque(&g, a_red, p.omega[i] - p.omega[j], r.f_normal.dot(g.n), s, dt);
+        torque_i += t;
+        torque_j -= t;
+    }
+    PairOut {
+        touching: true,
+        sliding: r.sliding,
+        overlap: g.overlap,
+        n: g.n,
+        f_normal: r.f_normal,
+        f_tangential: r.f_tangential,
+        torque_i,
+        torque_j,
     }
 }

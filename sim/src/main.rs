@@ -13,12 +13,7 @@ use shearcell_sim::run::{RunOptions, Schedule, run};
 use shearcell_sim::scene::{self, DEFAULT_SCENE, EMBEDDED};
 use shearcell_sim::snapshot;
 
-const LONG_VERSION: &str = concat!(
-    env!("CARGO_PKG_VERSION"),
-    " (git ",
-    env!("SHEARCELL_GIT_REV"),
-    ")"
-);
+const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("SHEARCELL_GIT_REV"), ")");
 
 /// shearcell DEM simulator: runs a scene (a TOML file or an embedded preset) and streams an
 /// MCAP log of particle states, contacts, checkpoints and run events.
@@ -111,11 +106,7 @@ fn real_main() -> anyhow::Result<ExitCode> {
     match cli.command {
         Some(Command::Presets) => {
             for (name, what, _) in EMBEDDED {
-                let default = if name == DEFAULT_SCENE {
-                    " (default)"
-                } else {
-                    ""
-                };
+                let default = if name == DEFAULT_SCENE { " (default)" } else { "" };
                 println!("{name}{default}: {what}");
             }
             Ok(ExitCode::SUCCESS)
@@ -140,10 +131,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         bail!("{} exists; pass --force to overwrite it", out.display());
     }
     if !(args.max_overlap > 0.0 && args.max_overlap.is_finite()) {
-        bail!(
-            "--max-overlap {} must be a positive fraction",
-            args.max_overlap
-        );
+        bail!("--max-overlap {} must be a positive fraction", args.max_overlap);
     }
     let mut spec = load(args.scene.as_ref(), args.preset.as_deref())?;
     if let Some(end) = args.end {
@@ -153,20 +141,12 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         spec.end_time = end;
     }
     if let Some(t) = args.threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build_global()
-            .context("cannot set up the thread pool")?;
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
     }
     let built = scene::build(&spec)?;
     let mut sim = built.sim;
     let mut sink = McapSink::create(&out)?;
-    sink.begin(&snapshot::scene_message(
-        &spec,
-        &sim,
-        &built.derived,
-        built.skin,
-    ))?;
+    sink.begin(&snapshot::scene_message(&spec, &sim, &built.derived, built.skin))?;
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         // A second signal while the first is being handled exits at once (the log stays
@@ -201,11 +181,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         sim.time,
         end.wall_seconds,
         rate,
-        if end.detail.is_empty() {
-            String::new()
-        } else {
-            format!(": {}", end.detail)
-        }
+        if end.detail.is_empty() { String::new() } else { format!(": {}", end.detail) }
     );
     Ok(match end.reason {
         shearcell_proto::v1::StopReason::EndTime => ExitCode::SUCCESS,

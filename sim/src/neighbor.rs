@@ -11,6 +11,7 @@
 use glam::DVec3;
 
 use crate::boundary::PeriodicBox;
+use crate::contact::SpinSprings;
 use crate::state::{Kind, Particles};
 
 /// Pair slots and their per-step results.
@@ -20,6 +21,10 @@ pub struct PairList {
     pub j: Vec<u32>,
     /// Tangential spring ξ [m] (zero while not touching).
     pub spring: Vec<DVec3>,
+    /// Rolling and torsion springs, one per pair when `spin_enabled`, else empty.
+    pub spin: Vec<SpinSprings>,
+    /// Keep rolling and torsion springs (set from the contact law).
+    pub spin_enabled: bool,
     /// Results of the last force evaluation.
     pub out: Vec<PairOut>,
     /// CSR: entries of particle p are `entries[offsets[p]..offsets[p + 1]]`, each
@@ -49,9 +54,7 @@ pub struct PairOut {
 
 /// Why a list cannot be built for a box.
 #[derive(Debug, thiserror::Error)]
-#[error(
-    "periodic box edge along {axis} is {len} m, but must exceed twice the largest interaction range {range} m"
-)]
+#[error("periodic box edge along {axis} is {len} m, but must exceed twice the largest interaction range {range} m")]
 pub struct BoxTooSmall {
     pub axis: char,
     pub len: f64,
@@ -59,11 +62,9 @@ pub struct BoxTooSmall {
 }
 
 impl PairList {
-    pub fn new(skin: f64) -> Self {
-        Self {
-            skin,
-            ..Default::default()
-        }
+    /// An empty list with skin `skin` [m]; `spin_enabled` keeps rolling and torsion springs.
+    pub fn new(skin: f64, spin_enabled: bool) -> Self {
+        Self { skin, spin_enabled, ..Default::default() }
     }
 
     pub fn len(&self) -> usize {
@@ -79,11 +80,7 @@ impl PairList {
         let range = 2.0 * radius_max + skin;
         for (k, axis) in ['x', 'y', 'z'].into_iter().enumerate() {
             if pbc.periodic[k] && pbc.len[k] <= 2.0 * range {
-                return Err(BoxTooSmall {
-                    axis,
-                    len: pbc.len[k],
-                    range,
-                });
+                return Err(BoxTooSmall { axis, len: pbc.len[k], range });
             }
         }
         Ok(())
@@ -95,11 +92,7 @@ impl PairList {
             return true;
         }
         let limit2 = 0.25 * self.skin * self.skin;
-        particles
-            .pos
-            .iter()
-            .zip(&self.ref_pos)
-            .any(|(p, r)| pbc.min_image(*p - *r).length_squared() > limit2)
+        particles.pos.iter().zip(&self.ref_pos).any(|(p, r)| pbc.min_image(*p - *r).length_squared() > limit2)
     }
 
     /// Rebuilds the list from the current positions, carrying springs of surviving pairs.
@@ -136,6 +129,8 @@ impl PairList {
         }
         // Carry springs: both lists are sorted by (i, j).
         let mut new_spring = vec![DVec3::ZERO; new_i.len()];
+        let mut new_spin = vec![SpinSprings::default(); if self.spin_enabled { new_i.len() } else { 0 }];
+        let carry_spin = self.spin_enabled && self.spin.len() == self.i.len();
         let mut k_old = 0;
         for k in 0..new_i.len() {
             let key = (new_i[k], new_j[k]);
@@ -144,20 +139,24 @@ impl PairList {
             }
             if k_old < self.i.len() && (self.i[k_old], self.j[k_old]) == key {
                 new_spring[k] = self.spring[k_old];
+                if carry_spin {
+                    new_spin[k] = self.spin[k_old];
+                }
             }
         }
         self.i = new_i;
         self.j = new_j;
         self.spring = new_spring;
+        self.spin = new_spin;
         self.out = vec![PairOut::default(); self.i.len()];
         self.build_csr(n);
         self.ref_pos.clone_from(&particles.pos);
         self.builds += 1;
     }
 
-    /// Sets the springs of listed pairs from `(i, j, spring)` triples sorted by (i, j)
+    /// Sets the springs of listed pairs from `(i, j, spring, spin springs)` sorted by (i, j)
     /// (storage slots); used when restoring a checkpoint.
-    pub fn set_springs(&mut self, sorted: &[(u32, u32, DVec3)]) {
+    pub fn set_springs(&mut self, sorted: &[(u32, u32, DVec3, SpinSprings)]) {
         let mut s = 0;
         for k in 0..self.i.len() {
             let key = (self.i[k], self.j[k]);
@@ -166,6 +165,9 @@ impl PairList {
             }
             if s < sorted.len() && (sorted[s].0, sorted[s].1) == key {
                 self.spring[k] = sorted[s].2;
+                if self.spin_enabled {
+                    self.spin[k] = sorted[s].3;
+                }
             }
         }
     }
@@ -225,23 +227,15 @@ impl CellGrid {
         let mut size = DVec3::ZERO;
         let mut dims = [1usize; 3];
         for k in 0..3 {
-            let (o, l) = if pbc.periodic[k] {
-                (pbc.min[k], pbc.len[k])
-            } else {
-                (lo[k], (hi[k] - lo[k]).max(min_cell))
-            };
+            let (o, l) =
+                if pbc.periodic[k] { (pbc.min[k], pbc.len[k]) } else { (lo[k], (hi[k] - lo[k]).max(min_cell)) };
             // Cap the number of cells so a stray particle far away cannot allocate a huge grid.
             let d = ((l / min_cell).floor() as usize).clamp(1, 1 << 10);
             origin[k] = o;
             size[k] = l / d as f64;
             dims[k] = d;
         }
-        let grid = CellGrid {
-            origin,
-            size,
-            dims,
-            periodic: pbc.periodic,
-        };
+        let grid = CellGrid { origin, size, dims, periodic: pbc.periodic };
         let ncell = dims[0] * dims[1] * dims[2];
         let mut count = vec![0usize; ncell + 1];
         let cell: Vec<usize> = particles.pos.iter().map(|p| grid.cell_of(*p)).collect();
@@ -313,20 +307,8 @@ mod tests {
         let mut rng = Rng::seed_from(seed);
         let mut p = Particles::default();
         for k in 0..n {
-            let pos = DVec3::new(
-                rng.uniform_in(0.0, l),
-                rng.uniform_in(0.0, l),
-                rng.uniform_in(0.0, l),
-            );
-            p.push(
-                k as u32,
-                pos,
-                DVec3::ZERO,
-                DVec3::ZERO,
-                rng.uniform_in(0.02, 0.1),
-                1.0,
-                Kind::Free,
-            );
+            let pos = DVec3::new(rng.uniform_in(0.0, l), rng.uniform_in(0.0, l), rng.uniform_in(0.0, l));
+            p.push(k as u32, pos, DVec3::ZERO, DVec3::ZERO, rng.uniform_in(0.02, 0.1), 1.0, Kind::Free);
         }
         p
     }
@@ -338,17 +320,13 @@ mod tests {
         let l = 1.0;
         let particles = random_particles(600, l, 3);
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [true, true, false]);
-        let mut list = PairList::new(0.01);
+        let mut list = PairList::new(0.01, false);
         list.rebuild(&particles, &pbc);
         let mut brute = Vec::new();
         for a in 0..particles.len() {
             for b in a + 1..particles.len() {
                 let cut = particles.radius[a] + particles.radius[b] + 0.01;
-                if pbc
-                    .min_image(particles.pos[a] - particles.pos[b])
-                    .length_squared()
-                    < cut * cut
-                {
+                if pbc.min_image(particles.pos[a] - particles.pos[b]).length_squared() < cut * cut {
                     brute.push((a as u32, b as u32));
                 }
             }
@@ -363,18 +341,14 @@ mod tests {
         let l = 1.0;
         let particles = random_particles(300, l, 5);
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [false; 3]);
-        let mut list = PairList::new(0.02);
+        let mut list = PairList::new(0.02, false);
         list.rebuild(&particles, &pbc);
         for (k, s) in list.spring.iter_mut().enumerate() {
             *s = DVec3::splat(k as f64);
         }
-        let before: Vec<_> = (0..list.len())
-            .map(|k| (list.i[k], list.j[k], list.spring[k]))
-            .collect();
+        let before: Vec<_> = (0..list.len()).map(|k| (list.i[k], list.j[k], list.spring[k])).collect();
         list.rebuild(&particles, &pbc);
-        let after: Vec<_> = (0..list.len())
-            .map(|k| (list.i[k], list.j[k], list.spring[k]))
-            .collect();
+        let after: Vec<_> = (0..list.len()).map(|k| (list.i[k], list.j[k], list.spring[k])).collect();
         assert_eq!(before, after);
     }
 
@@ -382,21 +356,17 @@ mod tests {
     fn csr_lists_partners_in_ascending_order() {
         let particles = random_particles(200, 1.0, 9);
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [false; 3]);
-        let mut list = PairList::new(0.05);
+        let mut list = PairList::new(0.05, false);
         list.rebuild(&particles, &pbc);
         for p in 0..particles.len() {
-            let partners: Vec<u32> = list.entries
-                [list.offsets[p] as usize..list.offsets[p + 1] as usize]
+            let partners: Vec<u32> = list.entries[list.offsets[p] as usize..list.offsets[p + 1] as usize]
                 .iter()
                 .map(|e| {
                     let k = (e >> 1) as usize;
                     if e & 1 == 0 { list.j[k] } else { list.i[k] }
                 })
                 .collect();
-            assert!(
-                partners.windows(2).all(|w| w[0] < w[1]),
-                "particle {p}: {partners:?}"
-            );
+            assert!(partners.windows(2).all(|w| w[0] < w[1]), "particle {p}: {partners:?}");
         }
     }
 }

@@ -27,9 +27,7 @@ pub struct McapSink {
 
 impl McapSink {
     pub fn create(path: &Path) -> Result<Self, WriteError> {
-        Ok(Self {
-            writer: Some(LogWriter::create(path)?),
-        })
+        Ok(Self { writer: Some(LogWriter::create(path)?) })
     }
 
     fn w(&mut self) -> &mut LogWriter {

@@ -17,9 +17,7 @@ impl Rng {
             z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
             z ^ (z >> 31)
         };
-        Self {
-            s: [next(), next(), next(), next()],
-        }
+        Self { s: [next(), next(), next(), next()] }
     }
 
     pub fn from_state(s: [u64; 4]) -> Self {
@@ -81,9 +79,6 @@ mod tests {
         let n = 100_000;
         let mean = (0..n).map(|_| r.uniform()).sum::<f64>() / n as f64;
         // standard error 1/sqrt(12 n) = 9.1e-4; 5 sigma
-        assert!(
-            (mean - 0.5).abs() < 5.0 * (1.0 / (12.0 * n as f64)).sqrt(),
-            "mean {mean}"
-        );
+        assert!((mean - 0.5).abs() < 5.0 * (1.0 / (12.0 * n as f64)).sqrt(), "mean {mean}");
     }
 }

@@ -24,11 +24,7 @@ pub struct Schedule {
 impl Schedule {
     pub fn from_spec(o: &OutputSpec, dt: f64) -> Self {
         let steps = |every: f64| {
-            if every <= 0.0 {
-                0
-            } else {
-                ((every / dt).round() as u64).max(1)
-            }
+            if every <= 0.0 { 0 } else { ((every / dt).round() as u64).max(1) }
         };
         Self {
             states: steps(o.states_every),
@@ -76,11 +72,7 @@ pub enum RunError {
 }
 
 fn event(sim: &Simulation, kind: v1::event::Kind) -> v1::Event {
-    v1::Event {
-        time_s: sim.time,
-        step: sim.step,
-        kind: Some(kind),
-    }
+    v1::Event { time_s: sim.time, step: sim.step, kind: Some(kind) }
 }
 
 pub fn diagnostics(sim: &Simulation) -> v1::Diagnostics {
@@ -98,21 +90,12 @@ pub fn diagnostics(sim: &Simulation) -> v1::Diagnostics {
 /// First reason the state is unusable: non-finite values or a too-deep overlap.
 pub fn blow_up(sim: &Simulation, max_overlap_ratio: f64) -> Option<String> {
     let p = &sim.particles;
-    if let Some(i) = (0..p.len())
-        .find(|&i| !(p.pos[i].is_finite() && p.vel[i].is_finite() && p.omega[i].is_finite()))
-    {
-        return Some(format!(
-            "particle {} has a non-finite position, velocity or spin at t = {} s",
-            p.id[i], sim.time
-        ));
+    if let Some(i) = (0..p.len()).find(|&i| !(p.pos[i].is_finite() && p.vel[i].is_finite() && p.omega[i].is_finite())) {
+        return Some(format!("particle {} has a non-finite position, velocity or spin at t = {} s", p.id[i], sim.time));
     }
     let r = sim.max_overlap_ratio();
-    (r > max_overlap_ratio).then(|| {
-        format!(
-            "overlap reached {r:.3} of a radius (limit {max_overlap_ratio}) at t = {} s",
-            sim.time
-        )
-    })
+    (r > max_overlap_ratio)
+        .then(|| format!("overlap reached {r:.3} of a radius (limit {max_overlap_ratio}) at t = {} s", sim.time))
 }
 
 /// Runs `sim` until `opts.end_step`, writing to `sink`. The scene must already be written.
@@ -126,10 +109,7 @@ pub fn run(
     let first_step = sim.step;
     sink.event(&event(
         sim,
-        v1::event::Kind::RunStarted(v1::RunStarted {
-            threads: opts.threads,
-            command_line: opts.command_line.clone(),
-        }),
+        v1::event::Kind::RunStarted(v1::RunStarted { threads: opts.threads, command_line: opts.command_line.clone() }),
     ))?;
     sim.ensure_forces();
     if sim.step == first_step && first_step == 0 {
@@ -158,11 +138,7 @@ pub fn run(
             bar.set_position(sim.step - first_step);
             bar.set_message(format!("{} t = {:.4} s", opts.phase, sim.time));
         }
-        if opts
-            .stop
-            .as_ref()
-            .is_some_and(|s| s.load(Ordering::Relaxed))
-        {
+        if opts.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
             reason = v1::StopReason::Signal;
             detail = format!("stopped by a signal at step {}", sim.step);
             break;
@@ -171,40 +147,22 @@ pub fn run(
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    if reason != v1::StopReason::BlowUp
-        && (schedule.checkpoint == 0 || !due(schedule.checkpoint, sim.step))
-    {
+    if reason != v1::StopReason::BlowUp && (schedule.checkpoint == 0 || !due(schedule.checkpoint, sim.step)) {
         // Always end with a checkpoint so the run can be resumed or branched from its end.
         sink.checkpoint(&snapshot::checkpoint(sim))?;
-        sink.event(&event(
-            sim,
-            v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step: sim.step }),
-        ))?;
+        sink.event(&event(sim, v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step: sim.step })))?;
     }
     sink.event(&event(
         sim,
-        v1::event::Kind::RunStopped(v1::RunStopped {
-            reason: reason as i32,
-            detail: detail.clone(),
-        }),
+        v1::event::Kind::RunStopped(v1::RunStopped { reason: reason as i32, detail: detail.clone() }),
     ))?;
     sink.flush()?;
     sink.finish()?;
-    Ok(RunEnd {
-        reason,
-        detail,
-        steps: sim.step - first_step,
-        wall_seconds: started.elapsed().as_secs_f64(),
-    })
+    Ok(RunEnd { reason, detail, steps: sim.step - first_step, wall_seconds: started.elapsed().as_secs_f64() })
 }
 
 /// Writes the outputs due at this step; returns true when a checkpoint was written.
-fn write_due(
-    sim: &Simulation,
-    sink: &mut dyn Sink,
-    s: Schedule,
-    initial: bool,
-) -> Result<bool, RunError> {
+fn write_due(sim: &Simulation, sink: &mut dyn Sink, s: Schedule, initial: bool) -> Result<bool, RunError> {
     let step = sim.step;
     let mut wrote = false;
     if due(s.diagnostics, step) {
@@ -221,10 +179,7 @@ fn write_due(
     let mut checkpointed = false;
     if !initial && due(s.checkpoint, step) {
         sink.checkpoint(&snapshot::checkpoint(sim))?;
-        sink.event(&event(
-            sim,
-            v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step }),
-        ))?;
+        sink.event(&event(sim, v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step })))?;
         checkpointed = true;
         wrote = true;
     }

@@ -5,16 +5,14 @@ use shearcell_proto::v1;
 
 use crate::checks::DerivedNumbers;
 use crate::config::SceneSpec;
+use crate::contact::SpinSprings;
 use crate::engine::Simulation;
 use crate::rng::Rng;
 use crate::state::Kind;
+use crate::walls::WallSprings;
 
 fn vec3(v: DVec3) -> v1::Vec3 {
-    v1::Vec3 {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
+    v1::Vec3 { x: v.x, y: v.y, z: v.z }
 }
 
 fn pack(out: &mut Vec<f64>, v: DVec3) {
@@ -31,16 +29,9 @@ fn packed(vs: &[DVec3]) -> Vec<f64> {
 
 fn unpack(field: &str, xs: &[f64], n: usize) -> Result<Vec<DVec3>, String> {
     if xs.len() != 3 * n {
-        return Err(format!(
-            "checkpoint field `{field}` has {} values, expected {}",
-            xs.len(),
-            3 * n
-        ));
+        return Err(format!("checkpoint field `{field}` has {} values, expected {}", xs.len(), 3 * n));
     }
-    Ok(xs
-        .chunks_exact(3)
-        .map(|c| DVec3::new(c[0], c[1], c[2]))
-        .collect())
+    Ok(xs.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect())
 }
 
 /// The git revision baked in at build time.
@@ -49,12 +40,7 @@ pub fn git_revision() -> &'static str {
 }
 
 /// The `Scene` message of a run.
-pub fn scene_message(
-    spec: &SceneSpec,
-    sim: &Simulation,
-    derived: &DerivedNumbers,
-    skin: f64,
-) -> v1::Scene {
+pub fn scene_message(spec: &SceneSpec, sim: &Simulation, derived: &DerivedNumbers, skin: f64) -> v1::Scene {
     let p = &sim.particles;
     let c = &spec.contact;
     v1::Scene {
@@ -112,11 +98,7 @@ pub fn scene_message(
             id: p.id.clone(),
             radius_m: p.radius.clone(),
             mass_kg: p.mass.clone(),
-            glued_to_wall: p
-                .kind
-                .iter()
-                .map(|k| if let Kind::Glued(w) = k { w + 1 } else { 0 })
-                .collect(),
+            glued_to_wall: p.kind.iter().map(|k| if let Kind::Glued(w) = k { w + 1 } else { 0 }).collect(),
         }),
         skin_m: skin,
         parent_log: String::new(),
@@ -139,11 +121,7 @@ pub fn particle_states(sim: &Simulation) -> v1::ParticleStates {
 /// All touching contacts of the last force evaluation.
 pub fn contacts(sim: &Simulation) -> v1::Contacts {
     let p = &sim.particles;
-    let mut c = v1::Contacts {
-        time_s: sim.time,
-        step: sim.step,
-        ..Default::default()
-    };
+    let mut c = v1::Contacts { time_s: sim.time, step: sim.step, ..Default::default() };
     let mut push = |i: usize,
                     partner: u32,
                     kind: v1::PartnerKind,
@@ -158,10 +136,7 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
         c.partner.push(partner);
         c.partner_kind.push(kind as i32);
         pack(&mut c.normal, n);
-        pack(
-            &mut c.contact_point_m,
-            p.pos[i] - (p.radius[i] - 0.5 * overlap) * n,
-        );
+        pack(&mut c.contact_point_m, p.pos[i] - (p.radius[i] - 0.5 * overlap) * n);
         pack(&mut c.branch_m, branch);
         pack(&mut c.force_normal_n, fnv);
         pack(&mut c.force_tangential_n, ftv);
@@ -205,7 +180,7 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
                     branch,
                     o.f_normal,
                     o.f_tangential,
-                    sim.wall_springs[i * stride + w],
+                    sim.wall_springs[i * stride + w].tangential,
                     o.sliding,
                 );
             }
@@ -214,36 +189,41 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
     c
 }
 
+fn spring_message(particle_i: u32, partner: u32, partner_kind: u32, s: &WallSprings) -> v1::Spring {
+    let (t, r, o) = (s.tangential, s.spin.rolling, s.spin.torsion);
+    v1::Spring {
+        particle_i,
+        partner,
+        partner_kind,
+        x_m: t.x,
+        y_m: t.y,
+        z_m: t.z,
+        rolling_x_m: r.x,
+        rolling_y_m: r.y,
+        rolling_z_m: r.z,
+        torsion_x_m: o.x,
+        torsion_y_m: o.y,
+        torsion_z_m: o.z,
+    }
+}
+
 /// The full state of `sim` (forces included) for a bit-identical resume.
 pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
     let p = &sim.particles;
     let mut springs = Vec::new();
     for k in 0..sim.pairs.len() {
-        let s = sim.pairs.spring[k];
-        if s != DVec3::ZERO {
-            springs.push(v1::Spring {
-                particle_i: p.id[sim.pairs.i[k] as usize],
-                partner: p.id[sim.pairs.j[k] as usize],
-                partner_kind: 0,
-                x_m: s.x,
-                y_m: s.y,
-                z_m: s.z,
-            });
+        let spin = sim.pairs.spin.get(k).copied().unwrap_or_default();
+        let s = WallSprings { tangential: sim.pairs.spring[k], spin };
+        if s != WallSprings::default() {
+            springs.push(spring_message(p.id[sim.pairs.i[k] as usize], p.id[sim.pairs.j[k] as usize], 0, &s));
         }
     }
     let stride = sim.wall_stride();
     for i in 0..p.len() {
         for w in 0..sim.walls.len() {
             let s = sim.wall_springs[i * stride + w];
-            if s != DVec3::ZERO {
-                springs.push(v1::Spring {
-                    particle_i: p.id[i],
-                    partner: w as u32,
-                    partner_kind: 1,
-                    x_m: s.x,
-                    y_m: s.y,
-                    z_m: s.z,
-                });
+            if s != WallSprings::default() {
+                springs.push(spring_message(p.id[i], w as u32, 1, &s));
             }
         }
     }
@@ -281,59 +261,46 @@ pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> 
     let p = &mut sim.particles;
     p.pos = unpack("position_m", &ck.position_m, n)?;
     p.vel = unpack("velocity_m_per_s", &ck.velocity_m_per_s, n)?;
-    p.omega = unpack(
-        "angular_velocity_rad_per_s",
-        &ck.angular_velocity_rad_per_s,
-        n,
-    )?;
+    p.omega = unpack("angular_velocity_rad_per_s", &ck.angular_velocity_rad_per_s, n)?;
     p.force = unpack("force_n", &ck.force_n, n)?;
     p.torque = unpack("torque_n_m", &ck.torque_n_m, n)?;
-    let disp = unpack(
-        "wall_displacement_m",
-        &ck.wall_displacement_m,
-        sim.walls.len(),
-    )?;
+    let disp = unpack("wall_displacement_m", &ck.wall_displacement_m, sim.walls.len())?;
     for (w, d) in sim.walls.iter_mut().zip(disp) {
         w.displacement = d;
     }
-    let rng: [u64; 4] = ck
-        .rng_state
-        .as_slice()
-        .try_into()
-        .map_err(|_| "checkpoint rng_state must hold 4 words".to_string())?;
+    let rng: [u64; 4] =
+        ck.rng_state.as_slice().try_into().map_err(|_| "checkpoint rng_state must hold 4 words".to_string())?;
     sim.rng = Rng::from_state(rng);
     sim.time = ck.time_s;
     sim.step = ck.step;
     sim.law.tangential.mu = ck.mu;
     // Ids -> slots.
-    let slot: std::collections::HashMap<u32, u32> = sim
-        .particles
-        .id
-        .iter()
-        .enumerate()
-        .map(|(k, &id)| (id, k as u32))
-        .collect();
+    let slot: std::collections::HashMap<u32, u32> =
+        sim.particles.id.iter().enumerate().map(|(k, &id)| (id, k as u32)).collect();
     let stride = sim.wall_stride();
-    sim.wall_springs.iter_mut().for_each(|s| *s = DVec3::ZERO);
+    sim.wall_springs.iter_mut().for_each(|s| *s = WallSprings::default());
     let mut pair_springs = Vec::new();
     for s in &ck.springs {
         let i = *slot
             .get(&s.particle_i)
             .ok_or_else(|| format!("checkpoint spring names unknown particle {}", s.particle_i))?;
-        let v = DVec3::new(s.x_m, s.y_m, s.z_m);
+        let v = WallSprings {
+            tangential: DVec3::new(s.x_m, s.y_m, s.z_m),
+            spin: SpinSprings {
+                rolling: DVec3::new(s.rolling_x_m, s.rolling_y_m, s.rolling_z_m),
+                torsion: DVec3::new(s.torsion_x_m, s.torsion_y_m, s.torsion_z_m),
+            },
+        };
         if s.partner_kind == 1 {
             if s.partner as usize >= sim.walls.len() {
-                return Err(format!(
-                    "checkpoint spring names unknown wall {}",
-                    s.partner
-                ));
+                return Err(format!("checkpoint spring names unknown wall {}", s.partner));
             }
             sim.wall_springs[i as usize * stride + s.partner as usize] = v;
         } else {
             let j = *slot
                 .get(&s.partner)
                 .ok_or_else(|| format!("checkpoint spring names unknown particle {}", s.partner))?;
-            pair_springs.push((i.min(j), i.max(j), v));
+            pair_springs.push((i.min(j), i.max(j), v.tangential, v.spin));
         }
     }
     pair_springs.sort_by_key(|s| (s.0, s.1));

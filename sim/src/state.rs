@@ -61,16 +61,7 @@ impl Particles {
 
     /// Appends a particle of density `rho`.
     #[allow(clippy::too_many_arguments)]
-    pub fn push(
-        &mut self,
-        id: u32,
-        pos: DVec3,
-        vel: DVec3,
-        omega: DVec3,
-        radius: f64,
-        rho: f64,
-        kind: Kind,
-    ) {
+    pub fn push(&mut self, id: u32, pos: DVec3, vel: DVec3, omega: DVec3, radius: f64, rho: f64, kind: Kind) {
         let mass = sphere_mass(radius, rho);
         let free = kind == Kind::Free;
         self.id.push(id);
@@ -82,11 +73,7 @@ impl Particles {
         self.radius.push(radius);
         self.mass.push(mass);
         self.inv_mass.push(if free { 1.0 / mass } else { 0.0 });
-        self.inv_inertia.push(if free {
-            1.0 / sphere_inertia(mass, radius)
-        } else {
-            0.0
-        });
+        self.inv_inertia.push(if free { 1.0 / sphere_inertia(mass, radius) } else { 0.0 });
         self.kind.push(kind);
     }
 
@@ -110,17 +97,12 @@ impl Particles {
     pub fn kinetic_rotational(&self) -> f64 {
         (0..self.len())
             .filter(|&i| self.kind[i] == Kind::Free)
-            .map(|i| {
-                0.5 * sphere_inertia(self.mass[i], self.radius[i]) * self.omega[i].length_squared()
-            })
+            .map(|i| 0.5 * sphere_inertia(self.mass[i], self.radius[i]) * self.omega[i].length_squared())
             .sum()
     }
 
     /// Total momentum of the free particles [kg m/s].
     pub fn momentum(&self) -> DVec3 {
-        (0..self.len())
-            .filter(|&i| self.kind[i] == Kind::Free)
-            .map(|i| self.mass[i] * self.vel[i])
-            .sum()
+        (0..self.len()).filter(|&i| self.kind[i] == Kind::Free).map(|i| self.mass[i] * self.vel[i]).sum()
     }
 }

@@ -3,6 +3,7 @@
 use glam::DVec3;
 
 use crate::config::WallSpec;
+use crate::contact::SpinSprings;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wall {
@@ -48,4 +49,13 @@ pub struct WallOut {
     pub overlap: f64,
     pub f_normal: DVec3,
     pub f_tangential: DVec3,
+}
+
+/// Springs of one particle–wall contact.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WallSprings {
+    /// Tangential spring ξ [m].
+    pub tangential: DVec3,
+    /// Rolling and torsion springs (zero unless those resistances are on).
+    pub spin: SpinSprings,
 }

@@ -4,24 +4,15 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn sim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sim"))
-        .args(args)
-        .output()
-        .expect("run sim")
+    Command::new(env!("CARGO_BIN_EXE_sim")).args(args).output().expect("run sim")
 }
 
 fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
 fn bad(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../tests/data/bad")
-        .join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/bad").join(name)
 }
 
 #[test]
@@ -29,15 +20,7 @@ fn help_explains_options_and_subcommands() {
     let o = sim(&["--help"]);
     assert!(o.status.success());
     let t = text(&o);
-    for needle in [
-        "--out",
-        "--scene",
-        "--preset",
-        "--end",
-        "--threads",
-        "check",
-        "presets",
-    ] {
+    for needle in ["--out", "--scene", "--preset", "--end", "--threads", "check", "presets"] {
         assert!(t.contains(needle), "help lacks {needle}:\n{t}");
     }
 }
@@ -53,14 +36,7 @@ fn check_prints_derived_numbers_of_default_scene() {
     let o = sim(&["check", "--preset", "box-demo"]);
     assert!(o.status.success(), "{}", text(&o));
     let t = text(&o);
-    for needle in [
-        "particles",
-        "mass range",
-        "contact duration",
-        "restitution",
-        "t_c/dt",
-        "dt [s]",
-    ] {
+    for needle in ["particles", "mass range", "contact duration", "restitution", "t_c/dt", "dt [s]"] {
         assert!(t.contains(needle), "check lacks {needle}:\n{t}");
     }
     assert!(t.contains("50.00"), "default t_c/dt is 50:\n{t}");
@@ -70,36 +46,12 @@ fn check_prints_derived_numbers_of_default_scene() {
 fn bad_inputs_are_refused_with_their_stated_message() {
     // (scene, the file the message must name, further fragments)
     let cases: [(&str, &str, &[&str]); 7] = [
-        (
-            "unknown_field.toml",
-            "unknown_field.toml",
-            &["unknown field", "dtt"],
-        ),
-        (
-            "negative_kn.toml",
-            "negative_kn.toml",
-            &["contact.kn", "must be finite and > 0"],
-        ),
-        (
-            "wrong_type.toml",
-            "wrong_type.toml",
-            &["density", "invalid type"],
-        ),
-        (
-            "unstable_dt.toml",
-            "unstable_dt.toml",
-            &["time.dt", "stability limit"],
-        ),
-        (
-            "nan_csv.toml",
-            "nan.csv",
-            &["nan.csv, line 3", "not finite"],
-        ),
-        (
-            "zero_radius_csv.toml",
-            "zero_radius.csv",
-            &["zero_radius.csv, line 2", "must be > 0"],
-        ),
+        ("unknown_field.toml", "unknown_field.toml", &["unknown field", "dtt"]),
+        ("negative_kn.toml", "negative_kn.toml", &["contact.kn", "must be finite and > 0"]),
+        ("wrong_type.toml", "wrong_type.toml", &["density", "invalid type"]),
+        ("unstable_dt.toml", "unstable_dt.toml", &["time.dt", "stability limit"]),
+        ("nan_csv.toml", "nan.csv", &["nan.csv, line 3", "not finite"]),
+        ("zero_radius_csv.toml", "zero_radius.csv", &["zero_radius.csv, line 2", "must be > 0"]),
         ("empty.toml", "empty.toml", &["empty scene file"]),
     ];
     for (file, named, needles) in cases {
@@ -130,19 +82,10 @@ fn run_refuses_to_overwrite_and_needs_out() {
 
 #[test]
 fn unwritable_output_is_a_clear_error() {
-    let o = sim(&[
-        "--out",
-        "/nonexistent-dir/run.mcap",
-        "--end",
-        "0",
-        "--quiet",
-    ]);
+    let o = sim(&["--out", "/nonexistent-dir/run.mcap", "--end", "0", "--quiet"]);
     assert_eq!(o.status.code(), Some(2));
     let t = text(&o);
-    assert!(
-        t.contains("cannot create log file /nonexistent-dir/run.mcap"),
-        "{t}"
-    );
+    assert!(t.contains("cannot create log file /nonexistent-dir/run.mcap"), "{t}");
 }
 
 #[test]

@@ -19,22 +19,10 @@ fn gas(n_side: usize, v: f64, seed: u64) -> (Particles, PeriodicBox) {
     let l = spacing * n_side as f64;
     let mut p = Particles::default();
     for k in 0..n_side * n_side * n_side {
-        let c = DVec3::new(
-            (k % n_side) as f64,
-            ((k / n_side) % n_side) as f64,
-            (k / (n_side * n_side)) as f64,
-        );
+        let c = DVec3::new((k % n_side) as f64, ((k / n_side) % n_side) as f64, (k / (n_side * n_side)) as f64);
         let a = rng.uniform_in(0.7333e-3, 1.4667e-3);
         let vel = DVec3::new(rng.normal(), rng.normal(), rng.normal()) * v;
-        p.push(
-            k as u32,
-            (c + 0.5) * spacing,
-            vel,
-            DVec3::ZERO,
-            a,
-            RHO,
-            Kind::Free,
-        );
+        p.push(k as u32, (c + 0.5) * spacing, vel, DVec3::ZERO, a, RHO, Kind::Free);
     }
     let mut pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [true, true, false]);
     // z periodic too: a cube with all faces periodic keeps the gas together.
@@ -48,10 +36,7 @@ fn dt_for(p: &Particles, kn: f64, fraction: f64) -> f64 {
 }
 
 fn total_energy(s: &Simulation) -> f64 {
-    s.particles.kinetic_translational()
-        + s.particles.kinetic_rotational()
-        + s.elastic_normal()
-        + s.elastic_tangential()
+    s.particles.kinetic_translational() + s.particles.kinetic_rotational() + s.elastic_normal() + s.elastic_tangential()
 }
 
 /// With γ_n = γ_t = 0 and μ = 0 the only forces are conservative springs: velocity Verlet keeps
@@ -76,10 +61,7 @@ fn energy_is_conserved_without_damping() {
     }
     // contacts sampled every 10 steps, each lasting ~50 steps: collisions ≈ 10·Σ/50.
     let per_particle = collisions as f64 * 10.0 / 50.0 / sim.particles.len() as f64;
-    assert!(
-        per_particle > 5.0,
-        "only {per_particle:.1} collisions per particle"
-    );
+    assert!(per_particle > 5.0, "only {per_particle:.1} collisions per particle");
     assert!(worst < 1e-3, "relative energy drift {worst:e}");
 }
 
@@ -92,17 +74,12 @@ fn momentum_is_conserved_for_free_particles() {
     let dt = dt_for(&p, pr.kn, 0.02);
     let mut sim = sim_of(p, &pr, dt, DVec3::ZERO, vec![], pbc);
     let p0 = sim.particles.momentum();
-    let scale: f64 = (0..sim.particles.len())
-        .map(|i| sim.particles.mass[i] * sim.particles.vel[i].length())
-        .sum();
+    let scale: f64 = (0..sim.particles.len()).map(|i| sim.particles.mass[i] * sim.particles.vel[i].length()).sum();
     for _ in 0..3000 {
         sim.step();
     }
     let dp = (sim.particles.momentum() - p0).length();
-    assert!(
-        dp < 1e-13 * scale,
-        "momentum change {dp:e} of scale {scale:e}"
-    );
+    assert!(dp < 1e-13 * scale, "momentum change {dp:e} of scale {scale:e}");
 }
 
 /// Velocity Verlet integrates a constant force exactly: free fall matches z0 + v0 t − g t²/2
@@ -114,12 +91,7 @@ fn free_fall_is_exact_to_round_off() {
     let (z0, v0) = (0.5, 0.3);
     let dt = 1e-5;
     let mut sim = sim_of(
-        one(
-            DVec3::new(0.0, 0.0, z0),
-            DVec3::new(0.0, 0.0, v0),
-            DVec3::ZERO,
-            A0,
-        ),
+        one(DVec3::new(0.0, 0.0, z0), DVec3::new(0.0, 0.0, v0), DVec3::ZERO, A0),
         &pr,
         dt,
         DVec3::new(0.0, 0.0, -g),
@@ -132,16 +104,8 @@ fn free_fall_is_exact_to_round_off() {
     let t = sim.time;
     let z = z0 + v0 * t - 0.5 * g * t * t;
     let v = v0 - g * t;
-    assert!(
-        (sim.particles.pos[0].z - z).abs() < 1e-12,
-        "z {} vs {z}",
-        sim.particles.pos[0].z
-    );
-    assert!(
-        (sim.particles.vel[0].z - v).abs() < 1e-12,
-        "v {} vs {v}",
-        sim.particles.vel[0].z
-    );
+    assert!((sim.particles.pos[0].z - z).abs() < 1e-12, "z {} vs {z}", sim.particles.pos[0].z);
+    assert!((sim.particles.vel[0].z - v).abs() < 1e-12, "v {} vs {v}", sim.particles.vel[0].z);
 }
 
 /// A settling, sheared bed: gravity, a moving floor, friction, periodic x and y.
@@ -151,11 +115,7 @@ fn sheared_bed() -> Simulation {
     let n = 8;
     let spacing = 3.0e-3;
     for k in 0..n * n * 6 {
-        let c = DVec3::new(
-            (k % n) as f64 + 0.5,
-            ((k / n) % n) as f64 + 0.5,
-            (k / (n * n)) as f64 + 0.5,
-        );
+        let c = DVec3::new((k % n) as f64 + 0.5, ((k / n) % n) as f64 + 0.5, (k / (n * n)) as f64 + 0.5);
         let a = rng.uniform_in(0.7333e-3, 1.4667e-3);
         p.push(
             k as u32 + 100,
@@ -167,21 +127,11 @@ fn sheared_bed() -> Simulation {
             Kind::Free,
         );
     }
-    let pbc = PeriodicBox::new(
-        DVec3::ZERO,
-        DVec3::new(n as f64 * spacing, n as f64 * spacing, 1.0),
-        [true, true, false],
-    );
+    let pbc =
+        PeriodicBox::new(DVec3::ZERO, DVec3::new(n as f64 * spacing, n as f64 * spacing, 1.0), [true, true, false]);
     let pr = params(100.0, 0.002, 0.5, true);
     let dt = dt_for(&p, pr.kn, 0.02);
-    sim_of(
-        p,
-        &pr,
-        dt,
-        DVec3::new(0.0, 0.0, -9.81),
-        vec![floor(DVec3::new(0.05, 0.0, 0.0))],
-        pbc,
-    )
+    sim_of(p, &pr, dt, DVec3::new(0.0, 0.0, -9.81), vec![floor(DVec3::new(0.05, 0.0, 0.0))], pbc)
 }
 
 fn state_bits(s: &Simulation) -> Vec<u64> {
@@ -198,10 +148,7 @@ fn state_bits(s: &Simulation) -> Vec<u64> {
 #[test]
 fn results_are_bit_identical_for_any_thread_count() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut sim = sheared_bed();
             for _ in 0..400 {
@@ -228,10 +175,7 @@ fn resume_from_checkpoint_is_bit_identical() {
         first.step();
     }
     let ck = snapshot::checkpoint(&first);
-    assert!(
-        !ck.springs.is_empty(),
-        "the checkpoint must carry springs for this test to mean anything"
-    );
+    assert!(!ck.springs.is_empty(), "the checkpoint must carry springs for this test to mean anything");
     let mut resumed = sheared_bed();
     snapshot::restore(&mut resumed, &ck).unwrap();
     for _ in 250..600 {
@@ -260,12 +204,9 @@ fn initial_force_evaluation_does_not_advance_springs() {
     );
     sim.ensure_forces();
     assert!(sim.wall_out[0].touching && !sim.wall_out[0].sliding);
-    assert_eq!(sim.wall_springs[0], DVec3::ZERO);
+    assert_eq!(sim.wall_springs[0].tangential, DVec3::ZERO);
     // The tangential force is then the dashpot alone.
     assert!((sim.wall_out[0].f_tangential.x + pr.gamma_t * 0.01).abs() < 1e-18);
     sim.step();
-    assert!(
-        sim.wall_springs[0].x > 0.0,
-        "the first step advances the spring"
-    );
+    assert!(sim.wall_springs[0].tangential.x > 0.0, "the first step advances the spring");
 }

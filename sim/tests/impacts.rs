@@ -19,11 +19,7 @@ struct Measured {
 
 /// Runs a head-on impact, calling `gap(sim)` for the signed overlap and `vrel(sim)` for the
 /// approach speed, until the partners separate.
-fn measure(
-    sim: &mut Simulation,
-    gap: impl Fn(&Simulation) -> f64,
-    vrel: impl Fn(&Simulation) -> f64,
-) -> Measured {
+fn measure(sim: &mut Simulation, gap: impl Fn(&Simulation) -> f64, vrel: impl Fn(&Simulation) -> f64) -> Measured {
     let v0 = vrel(sim);
     let (mut t_start, mut t_end) = (None, None);
     let mut max_overlap: f64 = 0.0;
@@ -42,11 +38,7 @@ fn measure(
         prev = (sim.time, g);
     }
     let (t_start, t_end) = (t_start.expect("no contact"), t_end.expect("no separation"));
-    Measured {
-        duration: t_end - t_start,
-        restitution: -vrel(sim) / v0,
-        max_overlap,
-    }
+    Measured { duration: t_end - t_start, restitution: -vrel(sim) / v0, max_overlap }
 }
 
 fn two_spheres(a: f64, v0: f64, p: &shearcell_sim::config::ContactParams, dt: f64) -> Simulation {
@@ -54,33 +46,11 @@ fn two_spheres(a: f64, v0: f64, p: &shearcell_sim::config::ContactParams, dt: f6
 }
 
 /// Two spheres that first touch `10 + phase` steps after the start.
-fn two_spheres_phase(
-    a: f64,
-    v0: f64,
-    p: &shearcell_sim::config::ContactParams,
-    dt: f64,
-    phase: f64,
-) -> Simulation {
+fn two_spheres_phase(a: f64, v0: f64, p: &shearcell_sim::config::ContactParams, dt: f64, phase: f64) -> Simulation {
     let mut parts = Particles::default();
     let gap0 = 0.5 * v0 * dt * (10.0 + phase);
-    parts.push(
-        0,
-        DVec3::new(-a - gap0, 0.0, 0.0),
-        DVec3::new(0.5 * v0, 0.0, 0.0),
-        DVec3::ZERO,
-        a,
-        RHO,
-        Kind::Free,
-    );
-    parts.push(
-        1,
-        DVec3::new(a + gap0, 0.0, 0.0),
-        DVec3::new(-0.5 * v0, 0.0, 0.0),
-        DVec3::ZERO,
-        a,
-        RHO,
-        Kind::Free,
-    );
+    parts.push(0, DVec3::new(-a - gap0, 0.0, 0.0), DVec3::new(0.5 * v0, 0.0, 0.0), DVec3::ZERO, a, RHO, Kind::Free);
+    parts.push(1, DVec3::new(a + gap0, 0.0, 0.0), DVec3::new(-0.5 * v0, 0.0, 0.0), DVec3::ZERO, a, RHO, Kind::Free);
     sim_of(parts, p, dt, DVec3::ZERO, vec![], open_box())
 }
 
@@ -103,27 +73,14 @@ fn sphere_pair_head_on_matches_closed_form_unclipped() {
     let mut sim = two_spheres(a, v0, &p, tc / 1000.0);
     let m = measure(&mut sim, pair_gap, pair_vrel);
     let ex = exact(p.kn, p.gamma_n, mr, v0, false);
-    assert!(
-        (m.duration / tc - 1.0).abs() < 1e-4,
-        "duration {} vs {tc}",
-        m.duration
-    );
+    assert!((m.duration / tc - 1.0).abs() < 1e-4, "duration {} vs {tc}", m.duration);
     let e = restitution(p.kn, p.gamma_n, mr).unwrap();
     assert!((ex.restitution - e).abs() < 1e-14);
     // The dashpot sees half-step velocities (as in LAMMPS nve/sphere), a first-order error of
     // about η dt in the dissipation, η = γ_n/(2 m_r); see restitution_error_is_first_order_in_damping.
     let eta_dt = p.gamma_n / (2.0 * mr) * tc / 1000.0;
-    assert!(
-        (m.restitution / e - 1.0).abs() < 2.0 * eta_dt,
-        "restitution {} vs {e}",
-        m.restitution
-    );
-    assert!(
-        (m.max_overlap / ex.max_overlap - 1.0).abs() < 1e-4,
-        "max overlap {} vs {}",
-        m.max_overlap,
-        ex.max_overlap
-    );
+    assert!((m.restitution / e - 1.0).abs() < 2.0 * eta_dt, "restitution {} vs {e}", m.restitution);
+    assert!((m.max_overlap / ex.max_overlap - 1.0).abs() < 1e-4, "max overlap {} vs {}", m.max_overlap, ex.max_overlap);
 }
 
 #[test]
@@ -135,26 +92,13 @@ fn sphere_on_wall_clipped_matches_its_exact_solution() {
     let m_r = mass(a);
     let ex_free = exact(p.kn, p.gamma_n, m_r, 1.0, false);
     let ex_clip = exact(p.kn, p.gamma_n, m_r, 1.0, true);
-    assert!(
-        (ex_free.restitution - 0.9102).abs() < 5e-5,
-        "{}",
-        ex_free.restitution
-    );
-    assert!(
-        (ex_clip.restitution - 0.9118).abs() < 5e-5,
-        "{}",
-        ex_clip.restitution
-    );
+    assert!((ex_free.restitution - 0.9102).abs() < 5e-5, "{}", ex_free.restitution);
+    assert!((ex_clip.restitution - 0.9118).abs() < 5e-5, "{}", ex_clip.restitution);
     let tc = contact_duration(p.kn, p.gamma_n, m_r).unwrap();
     let v0 = 0.05;
     let dt = tc / 2000.0;
     let mut sim = sim_of(
-        one(
-            DVec3::new(0.0, 0.0, a + 5.0 * v0 * dt),
-            DVec3::new(0.0, 0.0, -v0),
-            DVec3::ZERO,
-            a,
-        ),
+        one(DVec3::new(0.0, 0.0, a + 5.0 * v0 * dt), DVec3::new(0.0, 0.0, -v0), DVec3::ZERO, a),
         &p,
         dt,
         DVec3::ZERO,
@@ -164,26 +108,12 @@ fn sphere_on_wall_clipped_matches_its_exact_solution() {
     // Signed gap of the force: k delta + gamma d(delta)/dt while overlapping, overlap otherwise.
     let force_gap = |s: &Simulation| {
         let d = s.particles.radius[0] - s.particles.pos[0].z;
-        if d > 0.0 {
-            p.kn * d - p.gamma_n * s.particles.vel[0].z
-        } else {
-            d
-        }
+        if d > 0.0 { p.kn * d - p.gamma_n * s.particles.vel[0].z } else { d }
     };
     let m = measure(&mut sim, force_gap, |s| -s.particles.vel[0].z);
     let ex = exact(p.kn, p.gamma_n, m_r, v0, true);
-    assert!(
-        (m.duration / ex.duration - 1.0).abs() < 1e-3,
-        "duration {} vs {}",
-        m.duration,
-        ex.duration
-    );
-    assert!(
-        (m.restitution / ex.restitution - 1.0).abs() < 1e-4,
-        "restitution {} vs {}",
-        m.restitution,
-        ex.restitution
-    );
+    assert!((m.duration / ex.duration - 1.0).abs() < 1e-3, "duration {} vs {}", m.duration, ex.duration);
+    assert!((m.restitution / ex.restitution - 1.0).abs() < 1e-4, "restitution {} vs {}", m.restitution, ex.restitution);
 }
 
 #[test]
@@ -203,10 +133,7 @@ fn contact_duration_error_shrinks_at_second_order() {
         .collect();
     for w in errs.windows(2) {
         let order = (w[0] / w[1]).log2();
-        assert!(
-            order > 1.8 && order < 2.3,
-            "observed order {order:.3}, errors {errs:?}"
-        );
+        assert!(order > 1.8 && order < 2.3, "observed order {order:.3}, errors {errs:?}");
     }
 }
 
@@ -221,12 +148,7 @@ fn oblique_wall_impact_sliding_follows_coulomb_impulse() {
     let dt = contact_duration(p.kn, p.gamma_n, m).unwrap() / 500.0;
     let (vx0, vz0) = (0.05, -0.01);
     let mut sim = sim_of(
-        one(
-            DVec3::new(0.0, 0.0, a + 1e-6),
-            DVec3::new(vx0, 0.0, vz0),
-            DVec3::ZERO,
-            a,
-        ),
+        one(DVec3::new(0.0, 0.0, a + 1e-6), DVec3::new(vx0, 0.0, vz0), DVec3::ZERO, a),
         &p,
         dt,
         DVec3::ZERO,
@@ -241,27 +163,16 @@ fn oblique_wall_impact_sliding_follows_coulomb_impulse() {
             all_sliding = false;
         }
     }
-    assert!(
-        all_sliding,
-        "the contact must slide throughout in this regime"
-    );
+    assert!(all_sliding, "the contact must slide throughout in this regime");
     let v = sim.particles.vel[0];
     let w = sim.particles.omega[0];
     let dvn = v.z - vz0;
     let dvt = v.x - vx0;
-    assert!(
-        (dvt + mu * dvn).abs() < 1e-12 * vx0,
-        "Δv_t {dvt} vs -μ Δv_n {}",
-        -mu * dvn
-    );
+    assert!((dvt + mu * dvn).abs() < 1e-12 * vx0, "Δv_t {dvt} vs -μ Δv_n {}", -mu * dvn);
     // Friction along −x at the contact point below the centre spins the sphere forward (+y).
     let inertia = 0.4 * m * a * a;
     let expect_wy = a * mu * m * dvn / inertia;
-    assert!(
-        (w.y / expect_wy - 1.0).abs() < 2e-3,
-        "ω_y {} vs {expect_wy}",
-        w.y
-    );
+    assert!((w.y / expect_wy - 1.0).abs() < 2e-3, "ω_y {} vs {expect_wy}", w.y);
 }
 
 /// Sticking impact with no damping: with k_t = 2/7 k_n the tangential oscillation of the
@@ -276,12 +187,7 @@ fn oblique_wall_impact_sticking_reverses_contact_velocity() {
     // Slow enough that δ_max/a ≈ 0.7 %: the rigid-body result holds to O(δ/a).
     let (vx0, vz0, wy0) = (0.0002, -0.001, 0.1);
     let mut sim = sim_of(
-        one(
-            DVec3::new(0.0, 0.0, a + 1e-7),
-            DVec3::new(vx0, 0.0, vz0),
-            DVec3::new(0.0, wy0, 0.0),
-            a,
-        ),
+        one(DVec3::new(0.0, 0.0, a + 1e-7), DVec3::new(vx0, 0.0, vz0), DVec3::new(0.0, wy0, 0.0), a),
         &p,
         dt,
         DVec3::ZERO,
@@ -304,21 +210,10 @@ fn oblique_wall_impact_sticking_reverses_contact_velocity() {
     let v = sim.particles.vel[0];
     let w = sim.particles.omega[0];
     let u1 = v.x - a * w.y;
-    assert!(
-        (u1 / u0 + 1.0).abs() < 2e-3,
-        "contact velocity {u1} vs {}",
-        -u0
-    );
+    assert!((u1 / u0 + 1.0).abs() < 2e-3, "contact velocity {u1} vs {}", -u0);
     let l1 = m * v.x * a + inertia * w.y;
-    assert!(
-        (l1 / l0 - 1.0).abs() < 2e-3,
-        "angular momentum {l1} vs {l0}"
-    );
-    assert!(
-        (v.z / -vz0 - 1.0).abs() < 1e-4,
-        "undamped normal rebound {}",
-        v.z
-    );
+    assert!((l1 / l0 - 1.0).abs() < 2e-3, "angular momentum {l1} vs {l0}");
+    assert!((v.z / -vz0 - 1.0).abs() < 1e-4, "undamped normal rebound {}", v.z);
 }
 
 /// Pins the documented accuracy of the damping term. The dashpot force jumps to γ_n v0 when a
@@ -343,19 +238,8 @@ fn restitution_error_is_bounded_by_eta_dt_and_averages_out() {
             .collect();
         let worst = errs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let mean = errs.iter().sum::<f64>() / errs.len() as f64;
-        eprintln!(
-            "t_c/dt = {steps}: eta dt = {:.3e}, worst {worst:.3e}, phase mean {mean:.3e}",
-            eta * dt
-        );
-        assert!(
-            worst < 2.0 * eta * dt,
-            "worst {worst} vs eta dt {}",
-            eta * dt
-        );
-        assert!(
-            mean.abs() < 0.25 * eta * dt,
-            "phase mean {mean} vs eta dt {}",
-            eta * dt
-        );
+        eprintln!("t_c/dt = {steps}: eta dt = {:.3e}, worst {worst:.3e}, phase mean {mean:.3e}", eta * dt);
+        assert!(worst < 2.0 * eta * dt, "worst {worst} vs eta dt {}", eta * dt);
+        assert!(mean.abs() < 0.25 * eta * dt, "phase mean {mean} vs eta dt {}", eta * dt);
     }
 }

@@ -7,18 +7,13 @@ use shearcell_tests::{python, run_preset, workspace};
 
 fn check(path: &std::path::Path, cut: bool) -> serde_like::Summary {
     let mut cmd = Command::new(python());
-    cmd.arg(workspace().join("tests/python/check_log.py"))
-        .arg(path);
+    cmd.arg(workspace().join("tests/python/check_log.py")).arg(path);
     if cut {
         cmd.arg("--cut");
     }
     let o = cmd.output().expect("run python");
     let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(
-        o.status.success(),
-        "python reader failed: {stdout}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "python reader failed: {stdout}{}", String::from_utf8_lossy(&o.stderr));
     serde_like::Summary::parse(&stdout)
 }
 
@@ -38,11 +33,7 @@ mod serde_like {
             let key = format!("\"{topic}\": ");
             counts.find(&key).map_or(0, |k| {
                 let rest = &counts[k + key.len()..];
-                rest[..rest
-                    .find(|c: char| !c.is_ascii_digit())
-                    .unwrap_or(rest.len())]
-                    .parse()
-                    .expect("count")
+                rest[..rest.find(|c: char| !c.is_ascii_digit()).unwrap_or(rest.len())].parse().expect("count")
             })
         }
     }
@@ -75,11 +66,7 @@ fn python_reader_decodes_every_message_of_a_sim_log() {
         "shearcell.v1.Checkpoint",
         "shearcell.v1.Event",
     ] {
-        assert!(
-            theirs.raw.contains(schema),
-            "{schema} missing: {}",
-            theirs.raw
-        );
+        assert!(theirs.raw.contains(schema), "{schema} missing: {}", theirs.raw);
     }
 }
 
@@ -103,22 +90,11 @@ fn python_reader_reads_a_cut_log_up_to_its_last_chunk() {
 #[test]
 fn sim_binary_log_is_decoded_by_python_reader() {
     let exe = std::env::current_exe().unwrap();
-    let sim = exe
-        .parent()
-        .and_then(|deps| deps.parent())
-        .unwrap()
-        .join(format!("sim{}", std::env::consts::EXE_SUFFIX));
-    assert!(
-        sim.exists(),
-        "{} not built: run the suite with `cargo test --workspace`",
-        sim.display()
-    );
+    let sim = exe.parent().and_then(|deps| deps.parent()).unwrap().join(format!("sim{}", std::env::consts::EXE_SUFFIX));
+    assert!(sim.exists(), "{} not built: run the suite with `cargo test --workspace`", sim.display());
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("run.mcap");
-    let o = Command::new(&sim)
-        .args(["--out", log.to_str().unwrap(), "--end", "0.02", "--quiet"])
-        .output()
-        .unwrap();
+    let o = Command::new(&sim).args(["--out", log.to_str().unwrap(), "--end", "0.02", "--quiet"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let theirs = check(&log, false);
     let ours = rust_counts(&log);

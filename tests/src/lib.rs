@@ -10,10 +10,7 @@ use shearcell_sim::snapshot;
 
 /// The workspace root.
 pub fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("workspace root")
-        .to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
 }
 
 /// The Python interpreter with `mcap` and `mcap-protobuf-support`: `$SHEARCELL_PYTHON`, else
@@ -38,13 +35,7 @@ pub fn run_preset(preset: &str, end_s: f64, out: &Path) {
     let built = scene::build(&spec).expect("build");
     let mut sim = built.sim;
     let mut sink = McapSink::create(out).expect("create log");
-    sink.begin(&snapshot::scene_message(
-        &spec,
-        &sim,
-        &built.derived,
-        built.skin,
-    ))
-    .expect("scene");
+    sink.begin(&snapshot::scene_message(&spec, &sim, &built.derived, built.skin)).expect("scene");
     let schedule = Schedule::from_spec(&spec.output, sim.dt);
     let opts = RunOptions {
         end_step: (end_s / sim.dt).round() as u64,

@@ -7,11 +7,13 @@
 //! v_ij = v_i − v_j − (a_i − δ/2) ω_i × n − (a_j − δ/2) ω_j × n; forces are those on i.
 
 pub mod normal;
+pub mod spin;
 pub mod tangential;
 
 use glam::DVec3;
 
 pub use normal::{NormalLaw, normal_force};
+pub use spin::{SpinSprings, reduced_radius, spin_torque};
 pub use tangential::{TangentialLaw, TangentialResult, rotate_spring, tangential_force};
 
 use crate::config::ContactParams;
@@ -40,12 +42,7 @@ pub fn pair_geometry(r_ij: DVec3, a_i: f64, a_j: f64) -> Option<Geometry> {
     }
     let d = d2.sqrt();
     let overlap = sum - d;
-    Some(Geometry {
-        n: r_ij / d,
-        overlap,
-        lever_i: a_i - 0.5 * overlap,
-        lever_j: a_j - 0.5 * overlap,
-    })
+    Some(Geometry { n: r_ij / d, overlap, lever_i: a_i - 0.5 * overlap, lever_j: a_j - 0.5 * overlap })
 }
 
 /// Geometry of a sphere (centre `r_i`, radius `a_i`) on the plane through `point` with unit
@@ -58,12 +55,7 @@ pub fn plane_geometry(r_i: DVec3, a_i: f64, point: DVec3, normal: DVec3) -> Opti
     if overlap <= 0.0 || dist <= 0.0 {
         return None;
     }
-    Some(Geometry {
-        n: normal,
-        overlap,
-        lever_i: a_i - 0.5 * overlap,
-        lever_j: 0.0,
-    })
+    Some(Geometry { n: normal, overlap, lever_i: a_i - 0.5 * overlap, lever_j: 0.0 })
 }
 
 /// Relative velocity of the contact point, v_ij (design note §3).
@@ -93,22 +85,40 @@ pub struct ContactResult {
 pub struct Law {
     pub normal: NormalLaw,
     pub tangential: TangentialLaw,
+    /// Rolling resistance (same spring-dashpot-slider form), off when `None`.
+    pub rolling: Option<TangentialLaw>,
+    /// Torsion resistance, off when `None`.
+    pub torsion: Option<TangentialLaw>,
 }
 
 impl Law {
     pub fn from_params(p: &ContactParams) -> Self {
         Self {
-            normal: NormalLaw {
-                kn: p.kn,
-                gamma_n: p.gamma_n,
-                no_attraction: p.no_attraction,
-            },
-            tangential: TangentialLaw {
-                kt: p.kt,
-                gamma_t: p.gamma_t,
-                mu: p.mu,
-            },
+            normal: NormalLaw { kn: p.kn, gamma_n: p.gamma_n, no_attraction: p.no_attraction },
+            tangential: TangentialLaw { kt: p.kt, gamma_t: p.gamma_t, mu: p.mu },
+            rolling: p.rolling.map(|r| TangentialLaw { kt: r.k, gamma_t: r.gamma, mu: r.mu }),
+            torsion: p.torsion.map(|r| TangentialLaw { kt: r.k, gamma_t: r.gamma, mu: r.mu }),
         }
+    }
+
+    /// True when rolling or torsion resistance is on (and their springs are kept).
+    pub fn has_spin_resistance(&self) -> bool {
+        self.rolling.is_some() || self.torsion.is_some()
+    }
+
+    /// Rolling and torsion torque on i (the partner gets the opposite) for the geometry `g`,
+    /// reduced radius `a_red`, relative spin `w_rel` = ω_i − ω_j and normal force `fn_mag`.
+    #[inline]
+    pub fn spin_torque(
+        &self,
+        g: &Geometry,
+        a_red: f64,
+        w_rel: DVec3,
+        fn_mag: f64,
+        springs: &mut SpinSprings,
+        dt: f64,
+    ) -> DVec3 {
+        spin_torque(self.rolling.as_ref(), self.torsion.as_ref(), g.n, a_red, w_rel, fn_mag, springs, dt)
     }
 
     /// True when tangential forces (and springs) exist at all.
@@ -120,13 +130,7 @@ impl Law {
     /// (`spring_prev`, zero for a new contact) rotated into the tangent plane, advanced by
     /// v_t dt, and cut back to the Coulomb limit.
     #[inline]
-    pub fn evaluate(
-        &self,
-        g: &Geometry,
-        v_ij: DVec3,
-        spring_prev: DVec3,
-        dt: f64,
-    ) -> ContactResult {
+    pub fn evaluate(&self, g: &Geometry, v_ij: DVec3, spring_prev: DVec3, dt: f64) -> ContactResult {
         let v_n = v_ij.dot(g.n);
         let fn_mag = normal_force(&self.normal, g.overlap, v_n);
         let f_normal = fn_mag * g.n;

@@ -56,17 +56,10 @@ mod tests {
 
     #[test]
     fn no_attraction_clips_pulling_dashpot() {
-        let law = NormalLaw {
-            kn: 100.0,
-            gamma_n: 0.002,
-            no_attraction: true,
-        };
+        let law = NormalLaw { kn: 100.0, gamma_n: 0.002, no_attraction: true };
         // separating fast at tiny overlap: spring 1e-6 N, dashpot -0.002*1 = -2e-3 N
         assert_eq!(normal_force(&law, 1e-8, 1.0), 0.0);
-        let free = NormalLaw {
-            no_attraction: false,
-            ..law
-        };
+        let free = NormalLaw { no_attraction: false, ..law };
         assert!((normal_force(&free, 1e-8, 1.0) - (1e-6 - 2e-3)).abs() < 1e-15);
     }
 

@@ -45,40 +45,23 @@ pub fn rotate_spring(spring: DVec3, n: DVec3) -> DVec3 {
 /// Tangential force for the (already rotated and advanced) spring `spring`, tangential velocity
 /// `v_t` and normal force magnitude `fn_mag`, with the Coulomb cut.
 #[inline]
-pub fn tangential_force(
-    law: &TangentialLaw,
-    spring: DVec3,
-    v_t: DVec3,
-    fn_mag: f64,
-) -> TangentialResult {
+pub fn tangential_force(law: &TangentialLaw, spring: DVec3, v_t: DVec3, fn_mag: f64) -> TangentialResult {
     let trial = -law.kt * spring - law.gamma_t * v_t;
     let limit = law.mu * fn_mag;
     let t2 = trial.length_squared();
     if t2 <= limit * limit {
-        return TangentialResult {
-            force: trial,
-            spring,
-            sliding: false,
-        };
+        return TangentialResult { force: trial, spring, sliding: false };
     }
     let force = trial * (limit / t2.sqrt());
     let spring = -(force + law.gamma_t * v_t) / law.kt;
-    TangentialResult {
-        force,
-        spring,
-        sliding: true,
-    }
+    TangentialResult { force, spring, sliding: true }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const LAW: TangentialLaw = TangentialLaw {
-        kt: 2.0,
-        gamma_t: 0.5,
-        mu: 0.5,
-    };
+    const LAW: TangentialLaw = TangentialLaw { kt: 2.0, gamma_t: 0.5, mu: 0.5 };
 
     #[test]
     fn rotation_keeps_length_and_lies_in_plane() {
@@ -91,12 +74,7 @@ mod tests {
 
     #[test]
     fn sticking_contact_is_spring_plus_dashpot() {
-        let t = tangential_force(
-            &LAW,
-            DVec3::new(1e-3, 0.0, 0.0),
-            DVec3::new(0.0, 1e-3, 0.0),
-            1.0,
-        );
+        let t = tangential_force(&LAW, DVec3::new(1e-3, 0.0, 0.0), DVec3::new(0.0, 1e-3, 0.0), 1.0);
         assert!(!t.sliding);
         assert_eq!(t.force, DVec3::new(-2e-3, -0.5e-3, 0.0));
     }

@@ -10,11 +10,7 @@ use crate::scene::particle_file::ParticleRow;
 /// cubic lattice of spacing 2 radius_max (filled x fastest, then y, then z, from region_min),
 /// each jittered inside its slack so no two overlap; velocities are Gaussian with standard
 /// deviation `velocity_spread` per component. Reproducible for a given seed.
-pub fn generate(
-    spec: &GenerateSpec,
-    file: &str,
-    rng: &mut Rng,
-) -> Result<Vec<ParticleRow>, ConfigError> {
+pub fn generate(spec: &GenerateSpec, file: &str, rng: &mut Rng) -> Result<Vec<ParticleRow>, ConfigError> {
     let spacing = 2.0 * spec.radius_max * 1.0001;
     let extent = spec.region_max - spec.region_min;
     let dims = [
@@ -36,20 +32,12 @@ pub fn generate(
     }
     let mut rows = Vec::with_capacity(spec.count);
     for k in 0..spec.count {
-        let (ix, iy, iz) = (
-            k % dims[0],
-            (k / dims[0]) % dims[1],
-            k / (dims[0] * dims[1]),
-        );
+        let (ix, iy, iz) = (k % dims[0], (k / dims[0]) % dims[1], k / (dims[0] * dims[1]));
         let radius = rng.uniform_in(spec.radius_min, spec.radius_max);
         let slack = 0.5 * spacing - radius;
-        let centre = spec.region_min
-            + DVec3::new(ix as f64 + 0.5, iy as f64 + 0.5, iz as f64 + 0.5) * spacing;
-        let jitter = DVec3::new(
-            rng.uniform_in(-slack, slack),
-            rng.uniform_in(-slack, slack),
-            rng.uniform_in(-slack, slack),
-        );
+        let centre = spec.region_min + DVec3::new(ix as f64 + 0.5, iy as f64 + 0.5, iz as f64 + 0.5) * spacing;
+        let jitter =
+            DVec3::new(rng.uniform_in(-slack, slack), rng.uniform_in(-slack, slack), rng.uniform_in(-slack, slack));
         let vel = DVec3::new(rng.normal(), rng.normal(), rng.normal()) * spec.velocity_spread;
         rows.push(ParticleRow {
             id: Some(k as u32),

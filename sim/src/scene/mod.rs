@@ -8,9 +8,7 @@ use glam::DVec3;
 
 use crate::boundary::PeriodicBox;
 use crate::checks::{DerivedNumbers, derive};
-use crate::config::{
-    ConfigError, DEFAULT_SKIN_OVER_RADIUS_MAX, ParticleSource, SceneSpec, TimeStep,
-};
+use crate::config::{ConfigError, DEFAULT_SKIN_OVER_RADIUS_MAX, ParticleSource, SceneSpec, TimeStep};
 use crate::contact::Law;
 use crate::engine::Simulation;
 use crate::neighbor::PairList;
@@ -30,10 +28,7 @@ pub const DEFAULT_SCENE: &str = "box-demo";
 
 /// The embedded scene `name`.
 pub fn embedded(name: &str) -> Option<&'static str> {
-    EMBEDDED
-        .iter()
-        .find(|(n, _, _)| *n == name)
-        .map(|(_, _, t)| *t)
+    EMBEDDED.iter().find(|(n, _, _)| *n == name).map(|(_, _, t)| *t)
 }
 
 /// A built simulation with the numbers derived on the way.
@@ -48,10 +43,7 @@ pub struct Built {
 /// limit unless `time.allow_unstable_dt` is set.
 pub fn build(spec: &SceneSpec) -> Result<Built, ConfigError> {
     let file = spec.source.as_str();
-    let invalid = |message: String| ConfigError::Invalid {
-        file: file.to_owned(),
-        message,
-    };
+    let invalid = |message: String| ConfigError::Invalid { file: file.to_owned(), message };
     let mut rng = Rng::seed_from(match &spec.particles {
         ParticleSource::Generate(g) => g.seed,
         ParticleSource::File(_) => 0,
@@ -64,9 +56,7 @@ pub fn build(spec: &SceneSpec) -> Result<Built, ConfigError> {
     let mut particles = Particles::default();
     for (k, r) in rows.iter().enumerate() {
         for axis in 0..3 {
-            if spec.periodic[axis]
-                && (r.pos[axis] < spec.domain_min[axis] || r.pos[axis] >= spec.domain_max[axis])
-            {
+            if spec.periodic[axis] && (r.pos[axis] < spec.domain_min[axis] || r.pos[axis] >= spec.domain_max[axis]) {
                 return Err(invalid(format!(
                     "particle {} (row {}) lies outside the periodic box along {} ({} not in [{}, {}))",
                     r.id.unwrap_or(k as u32),
@@ -78,24 +68,10 @@ pub fn build(spec: &SceneSpec) -> Result<Built, ConfigError> {
                 )));
             }
         }
-        let kind = if r.fixed {
-            Kind::Prescribed
-        } else {
-            Kind::Free
-        };
-        particles.push(
-            r.id.unwrap_or(k as u32),
-            r.pos,
-            r.vel,
-            r.omega,
-            r.radius,
-            spec.density,
-            kind,
-        );
+        let kind = if r.fixed { Kind::Prescribed } else { Kind::Free };
+        particles.push(r.id.unwrap_or(k as u32), r.pos, r.vel, r.omega, r.radius, spec.density, kind);
     }
-    let free: Vec<usize> = (0..particles.len())
-        .filter(|&i| particles.kind[i] == Kind::Free)
-        .collect();
+    let free: Vec<usize> = (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Free).collect();
     let radii: Vec<f64> = free.iter().map(|&i| particles.radius[i]).collect();
     let masses: Vec<f64> = free.iter().map(|&i| particles.mass[i]).collect();
     if radii.is_empty() {
@@ -120,20 +96,10 @@ pub fn build(spec: &SceneSpec) -> Result<Built, ConfigError> {
             ),
         });
     }
-    let skin = spec
-        .skin
-        .unwrap_or(DEFAULT_SKIN_OVER_RADIUS_MAX * particles.radius_max());
+    let skin = spec.skin.unwrap_or(DEFAULT_SKIN_OVER_RADIUS_MAX * particles.radius_max());
     PairList::check_box(&pbc, particles.radius_max(), skin).map_err(|e| invalid(e.to_string()))?;
     let walls: Vec<Wall> = spec.walls.iter().map(Wall::from_spec).collect();
-    let mut sim = Simulation::new(
-        particles,
-        Law::from_params(&spec.contact),
-        dt,
-        spec.gravity,
-        walls,
-        pbc,
-        skin,
-    );
+    let mut sim = Simulation::new(particles, Law::from_params(&spec.contact), dt, spec.gravity, walls, pbc, skin);
     sim.rng = rng;
     Ok(Built { sim, derived, skin })
 }
@@ -143,52 +109,25 @@ pub fn describe(spec: &SceneSpec, b: &Built) -> Vec<(String, String)> {
     let d = &b.derived;
     let mut out = vec![
         ("scene".into(), format!("{} ({})", spec.name, spec.source)),
-        (
-            "particles".into(),
-            format!("{} ({} free)", b.sim.particles.len(), d.particles),
-        ),
-        (
-            "radius range [m]".into(),
-            format!("{:.6e} .. {:.6e}", d.radius_min, d.radius_max),
-        ),
-        (
-            "mass range [kg]".into(),
-            format!("{:.6e} .. {:.6e}", d.mass_min, d.mass_max),
-        ),
-        (
-            "size width 1-<a>^2/<a^2>".into(),
-            format!("{:.5}", d.size_width),
-        ),
+        ("particles".into(), format!("{} ({} free)", b.sim.particles.len(), d.particles)),
+        ("radius range [m]".into(), format!("{:.6e} .. {:.6e}", d.radius_min, d.radius_max)),
+        ("mass range [kg]".into(), format!("{:.6e} .. {:.6e}", d.mass_min, d.mass_max)),
+        ("size width 1-<a>^2/<a^2>".into(), format!("{:.5}", d.size_width)),
     ];
     match (d.contact_duration_min, d.restitution_min_pair) {
         (Some(tc), Some(e)) => {
-            out.push((
-                "contact duration t_c (lightest pair) [s]".into(),
-                format!("{tc:.6e}"),
-            ));
+            out.push(("contact duration t_c (lightest pair) [s]".into(), format!("{tc:.6e}")));
             out.push(("restitution e_n (lightest pair)".into(), format!("{e:.5}")));
             out.push(("t_c/dt".into(), format!("{:.2}", tc / b.sim.dt)));
         }
-        _ => out.push((
-            "contact duration".into(),
-            "overdamped (no oscillation)".into(),
-        )),
+        _ => out.push(("contact duration".into(), "overdamped (no oscillation)".into())),
     }
     out.push(("dt [s]".into(), format!("{:.6e}", b.sim.dt)));
-    out.push((
-        "dt stability limit [s]".into(),
-        format!("{:.6e}", d.dt_limit),
-    ));
-    out.push((
-        "steps to end".into(),
-        format!("{}", (spec.end_time / b.sim.dt).round() as u64),
-    ));
+    out.push(("dt stability limit [s]".into(), format!("{:.6e}", d.dt_limit)));
+    out.push(("steps to end".into(), format!("{}", (spec.end_time / b.sim.dt).round() as u64)));
     out.push(("Verlet skin [m]".into(), format!("{:.6e}", b.skin)));
     out.push(("walls".into(), format!("{}", b.sim.walls.len())));
-    out.push((
-        "periodic".into(),
-        format!("x: {}, y: {}", spec.periodic[0], spec.periodic[1]),
-    ));
+    out.push(("periodic".into(), format!("x: {}, y: {}", spec.periodic[0], spec.periodic[1])));
     out.push((
         "contact law".into(),
         format!(
@@ -202,9 +141,6 @@ pub fn describe(spec: &SceneSpec, b: &Built) -> Vec<(String, String)> {
         ),
     ));
     let g: DVec3 = spec.gravity;
-    out.push((
-        "gravity [m/s^2]".into(),
-        format!("({}, {}, {})", g.x, g.y, g.z),
-    ));
+    out.push(("gravity [m/s^2]".into(), format!("({}, {}, {})", g.x, g.y, g.z)));
     out
 }

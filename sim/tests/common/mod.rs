@@ -20,6 +20,8 @@ pub fn params(kn: f64, gamma_n: f64, mu: f64, no_attraction: bool) -> ContactPar
         gamma_t: 0.25 * gamma_n,
         mu,
         no_attraction,
+        rolling: None,
+        torsion: None,
     }
 }
 
@@ -28,13 +30,7 @@ pub fn open_box() -> PeriodicBox {
 }
 
 pub fn floor(velocity: DVec3) -> Wall {
-    Wall {
-        name: "floor".into(),
-        point0: DVec3::ZERO,
-        normal: DVec3::Z,
-        velocity,
-        displacement: DVec3::ZERO,
-    }
+    Wall { name: "floor".into(), point0: DVec3::ZERO, normal: DVec3::Z, velocity, displacement: DVec3::ZERO }
 }
 
 pub fn sim_of(
@@ -46,15 +42,7 @@ pub fn sim_of(
     pbc: PeriodicBox,
 ) -> Simulation {
     let skin = 0.1 * particles.radius_max();
-    Simulation::new(
-        particles,
-        Law::from_params(p),
-        dt,
-        gravity,
-        walls,
-        pbc,
-        skin,
-    )
+    Simulation::new(particles, Law::from_params(p), dt, gravity, walls, pbc, skin)
 }
 
 pub fn one(pos: DVec3, vel: DVec3, omega: DVec3, a: f64) -> Particles {
@@ -90,11 +78,7 @@ pub fn exact(kn: f64, gamma_n: f64, m_r: f64, v0: f64, clipped: bool) -> Exact {
     let max_overlap = v0 / w * (-eta * t_max).exp() * (w * t_max).sin();
     if !clipped {
         let duration = std::f64::consts::PI / w;
-        return Exact {
-            duration,
-            restitution: (-eta * duration).exp(),
-            max_overlap,
-        };
+        return Exact { duration, restitution: (-eta * duration).exp(), max_overlap };
     }
     // Clipped: the force k delta + gamma d(delta)/dt reaches zero first, where
     // tan(w t) = -2 eta w / (w0^2 - 2 eta^2), w t in (pi/2, pi); the particle leaves with the
@@ -105,9 +89,5 @@ pub fn exact(kn: f64, gamma_n: f64, m_r: f64, v0: f64, clipped: bool) -> Exact {
     }
     let t = wt / w;
     let rate = v0 * (-eta * t).exp() * ((w * t).cos() - eta / w * (w * t).sin());
-    Exact {
-        duration: t,
-        restitution: -rate / v0,
-        max_overlap,
-    }
+    Exact { duration: t, restitution: -rate / v0, max_overlap }
 }
