@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use shearcell_analyze::export::{Format, Selection, What, export};
 
-const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("SHEARCELL_GIT_REV"), ")");
+use shearcell_proto::LONG_VERSION;
 
 /// shearcell analysis: reads MCAP logs written by `sim` and writes tables (CSV, Parquet).
 ///

@@ -24,6 +24,12 @@ pub mod v1 {
 /// Binary `FileDescriptorSet` (with imports) of the log's `.proto` files.
 pub const DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shearcell_descriptor.bin"));
 
+/// Git revision of the build (`unknown` outside a checkout), `-dirty` with local changes.
+pub const GIT_REVISION: &str = env!("SHEARCELL_GIT_REV");
+
+/// `VERSION (git REV)`, what `sim --version` and `analyze --version` print.
+pub const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("SHEARCELL_GIT_REV"), ")");
+
 /// Version of the log format written into `Scene.format_version`.
 pub const FORMAT_VERSION: u32 = 1;
 

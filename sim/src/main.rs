@@ -13,7 +13,7 @@ use shearcell_sim::run::{RunOptions, Schedule, run};
 use shearcell_sim::scene::{self, DEFAULT_SCENE, EMBEDDED};
 use shearcell_sim::snapshot;
 
-const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("SHEARCELL_GIT_REV"), ")");
+use shearcell_proto::LONG_VERSION;
 
 /// shearcell DEM simulator: runs a scene (a TOML file or an embedded preset) and streams an
 /// MCAP log of particle states, contacts, checkpoints and run events.

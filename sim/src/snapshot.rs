@@ -36,7 +36,7 @@ fn unpack(field: &str, xs: &[f64], n: usize) -> Result<Vec<DVec3>, String> {
 
 /// The git revision baked in at build time.
 pub fn git_revision() -> &'static str {
-    env!("SHEARCELL_GIT_REV")
+    shearcell_proto::GIT_REVISION
 }
 
 /// The `Scene` message of a run.
