@@ -13,12 +13,12 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::boundary::PeriodicBox;
-use crate::contact::{Law, SpinSprings, contact_velocity, pair_geometry, plane_geometry, reduced_radius};
+use crate::boundary::{PeriodicBox, Sector};
+use crate::contact::{Law, SpinSprings, contact_velocity, pair_geometry, reduced_radius};
 use crate::neighbor::{PairList, PairOut};
 use crate::rng::Rng;
 use crate::state::{Kind, Particles};
-use crate::walls::{Wall, WallOut, WallSprings};
+use crate::walls::{Motion, Wall, WallOut, WallSprings};
 
 /// Everything that evolves, plus the constants of the step.
 #[derive(Debug, Clone)]
@@ -37,8 +37,12 @@ pub struct Simulation {
     pub wall_springs: Vec<WallSprings>,
     pub wall_out: Vec<WallOut>,
     pub pbc: PeriodicBox,
+    /// Angular-periodic sector about z (split-bottom cells), `None` for boxes and full rings.
+    pub sector: Option<Sector>,
     pub pairs: PairList,
     pub rng: Rng,
+    /// Protocol phase (`prepare`, `shear`; empty for single-phase scenes), checkpointed.
+    pub phase: String,
     forces_valid: bool,
 }
 
@@ -65,8 +69,10 @@ impl Simulation {
             wall_springs: vec![WallSprings::default(); n * stride],
             wall_out: vec![WallOut::default(); n * stride],
             pbc,
+            sector: None,
             pairs: PairList::new(skin, law.has_spin_resistance()),
             rng: Rng::seed_from(0),
+            phase: String::new(),
             forces_valid: false,
         }
     }
@@ -81,12 +87,44 @@ impl Simulation {
     pub fn ensure_forces(&mut self) {
         if !self.forces_valid {
             if self.pairs.needs_rebuild(&self.particles, &self.pbc) {
-                self.pairs.rebuild(&self.particles, &self.pbc);
+                self.rebuild_pairs();
             }
             // No time has passed since the springs were last set: evaluate without advancing
             // them by v_t dt (as LAMMPS does in its setup force call).
             self.evaluate_forces(0.0);
         }
+    }
+
+    /// Rebuilds the Verlet list (with sector images when the cell has a sector).
+    pub fn rebuild_pairs(&mut self) {
+        self.pairs.rebuild(&self.particles, &self.pbc, self.sector.as_ref());
+    }
+
+    /// Sets the velocity and spin of every glued particle to those of its wall's material
+    /// (after a wall's motion changed, e.g. the rotation started).
+    pub fn sync_glued(&mut self) {
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            if let Kind::Glued(w) = p.kind[i] {
+                let wall = &self.walls[w as usize];
+                p.vel[i] = wall.velocity_at(p.pos[i]);
+                p.omega[i] = wall.spin_at(p.pos[i]);
+            }
+        }
+    }
+
+    /// Angular momentum of the free particles about the z axis through the origin, orbital
+    /// plus spin [kg m²/s].
+    pub fn angular_momentum_z(&self) -> f64 {
+        let p = &self.particles;
+        (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Free)
+            .map(|i| {
+                let (x, v) = (p.pos[i], p.vel[i]);
+                p.mass[i] * (x.x * v.y - x.y * v.x)
+                    + crate::state::sphere_inertia(p.mass[i], p.radius[i]) * p.omega[i].z
+            })
+            .sum()
     }
 
     /// Marks the stored forces as those of the current state (after a checkpoint restore).
@@ -101,7 +139,7 @@ impl Simulation {
         self.kick(h);
         self.drift();
         if self.pairs.needs_rebuild(&self.particles, &self.pbc) {
-            self.pairs.rebuild(&self.particles, &self.pbc);
+            self.rebuild_pairs();
         }
         self.compute_forces();
         self.kick(h);
@@ -124,24 +162,70 @@ impl Simulation {
             });
     }
 
-    /// x += v dt; glued particles take their wall's velocity; walls move; periodic wrap.
+    /// x += v dt for free and prescribed particles; glued particles move rigidly with their wall
+    /// (rotating walls by an exact rotation); walls advance; periodic wrap (box and sector).
     fn drift(&mut self) {
         let dt = self.dt;
         let walls = &self.walls;
         let pbc = self.pbc;
+        // Rotation of each wall's material over this step (cos, sin of Ω dt).
+        let turn: Vec<(f64, f64)> = walls
+            .iter()
+            .map(|w| match w.motion {
+                Motion::RotateZ { omega, .. } => ((omega * dt).cos(), (omega * dt).sin()),
+                Motion::Translate { .. } => (1.0, 0.0),
+            })
+            .collect();
         let p = &mut self.particles;
-        p.pos.par_iter_mut().zip(p.vel.par_iter_mut()).zip(p.kind.par_iter()).for_each(|((x, v), kind)| {
-            if let Kind::Glued(w) = kind {
-                *v = walls[*w as usize].velocity;
-            }
-            *x = pbc.wrap(*x + *v * dt);
-        });
+        p.pos.par_iter_mut().zip(p.vel.par_iter_mut()).zip(p.omega.par_iter_mut()).zip(p.kind.par_iter()).for_each(
+            |(((x, v), w), kind)| match kind {
+                Kind::Glued(k) => {
+                    let wall = &walls[*k as usize];
+                    *x = match wall.motion {
+                        Motion::Translate { velocity } => *x + velocity * dt,
+                        Motion::RotateZ { .. } if wall.velocity_at(*x) != DVec3::ZERO => {
+                            let (c, s) = turn[*k as usize];
+                            DVec3::new(c * x.x - s * x.y, s * x.x + c * x.y, x.z)
+                        }
+                        Motion::RotateZ { .. } => *x,
+                    };
+                    *v = wall.velocity_at(*x);
+                    *w = wall.spin_at(*x);
+                }
+                _ => *x = pbc.wrap(*x + *v * dt),
+            },
+        );
         for w in &mut self.walls {
-            if w.moves() {
-                w.displacement += w.velocity * dt;
-            }
+            w.advance(dt);
+        }
+        if let Some(sector) = self.sector {
+            self.wrap_sector(&sector);
         }
         self.time += dt;
+    }
+
+    /// Moves every particle that left the sector back through the opposite face, rotating its
+    /// position, velocity, spin and the springs it owns (sequential: wraps are rare).
+    fn wrap_sector(&mut self, sector: &Sector) {
+        let crossings: Vec<i32> = self.particles.pos.par_iter().map(|x| sector.crossing(*x)).collect();
+        let stride = self.wall_stride();
+        for (i, &k) in crossings.iter().enumerate() {
+            if k == 0 {
+                continue;
+            }
+            let p = &mut self.particles;
+            p.pos[i] = sector.rotate(p.pos[i], -k);
+            p.vel[i] = sector.rotate(p.vel[i], -k);
+            p.omega[i] = sector.rotate(p.omega[i], -k);
+            p.force[i] = sector.rotate(p.force[i], -k);
+            p.torque[i] = sector.rotate(p.torque[i], -k);
+            for s in &mut self.wall_springs[i * stride..(i + 1) * stride] {
+                s.tangential = sector.rotate(s.tangential, -k);
+                s.spin.rolling = sector.rotate(s.spin.rolling, -k);
+                s.spin.torsion = sector.rotate(s.spin.torsion, -k);
+            }
+            self.pairs.on_wrap(i, k, sector);
+        }
     }
 
     /// Forces and torques of all contacts and gravity at the current state, advancing every
@@ -155,19 +239,24 @@ impl Simulation {
     pub fn evaluate_forces(&mut self, spring_dt: f64) {
         let law = self.law;
         let dt = spring_dt;
-        let pbc = self.pbc;
+        let geo = PairFrame { pbc: self.pbc, sector: self.sector };
         let p = &self.particles;
         // Phase 1: every pair slot computes its own force and updates its own springs.
         let pairs = &mut self.pairs;
-        let zipped =
-            pairs.i.par_iter().zip(pairs.j.par_iter()).zip(pairs.spring.par_iter_mut()).zip(pairs.out.par_iter_mut());
+        let zipped = pairs
+            .i
+            .par_iter()
+            .zip(pairs.j.par_iter())
+            .zip(pairs.image.par_iter())
+            .zip(pairs.spring.par_iter_mut())
+            .zip(pairs.out.par_iter_mut());
         if law.has_spin_resistance() {
-            zipped.zip(pairs.spin.par_iter_mut()).for_each(|((((&i, &j), spring), out), spin)| {
-                *out = pair_contact(&law, &pbc, p, (i as usize, j as usize), spring, Some(spin), dt);
+            zipped.zip(pairs.spin.par_iter_mut()).for_each(|(((((&i, &j), &image), spring), out), spin)| {
+                *out = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, Some(spin), dt);
             });
         } else {
-            zipped.for_each(|(((&i, &j), spring), out)| {
-                *out = pair_contact(&law, &pbc, p, (i as usize, j as usize), spring, None, dt);
+            zipped.for_each(|((((&i, &j), &image), spring), out)| {
+                *out = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, None, dt);
             });
         }
         // Phase 2: every particle gathers its pairs in CSR order, then its walls and gravity.
@@ -176,6 +265,7 @@ impl Simulation {
         let walls = &self.walls;
         let gravity = self.gravity;
         let pairs = &self.pairs;
+        let sector = self.sector;
         let p = &mut self.particles;
         let (pos, vel, omega, radius, mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass);
         p.force
@@ -194,30 +284,40 @@ impl Simulation {
                     if e & 1 == 0 {
                         f += o.f_normal + o.f_tangential;
                         t += o.torque_i;
-                    } else {
+                    } else if o.image == 0 {
                         f -= o.f_normal + o.f_tangential;
                         t += o.torque_j;
+                    } else {
+                        // The pair was evaluated with this particle's image rotated by image Θ;
+                        // bring its force and torque back into the particle's frame.
+                        let sec = sector.as_ref().expect("pair image without a sector");
+                        let k = -(o.image as i32);
+                        f -= sec.rotate(o.f_normal + o.f_tangential, k);
+                        t += sec.rotate(o.torque_j, k);
                     }
                 }
                 for w in 0..nw {
                     let wall = &walls[w];
-                    match plane_geometry(pos[a], radius[a], wall.point(), wall.normal) {
+                    match wall.geometry(pos[a], radius[a]) {
                         None => {
                             wsprings[w] = WallSprings::default();
                             wouts[w] = WallOut::default();
                         }
                         Some(g) => {
-                            let v_ij = contact_velocity(&g, vel[a], wall.velocity, omega[a], DVec3::ZERO);
+                            let cp = pos[a] - g.lever_i * g.n;
+                            let v_ij = contact_velocity(&g, vel[a], wall.velocity_at(cp), omega[a], DVec3::ZERO);
                             let r = law.evaluate(&g, v_ij, wsprings[w].tangential, dt);
                             wsprings[w].tangential = r.spring;
                             if law.has_spin_resistance() {
                                 let fn_mag = r.f_normal.dot(g.n);
-                                t += law.spin_torque(&g, radius[a], omega[a], fn_mag, &mut wsprings[w].spin, dt);
+                                let w_rel = omega[a] - wall.spin_at(cp);
+                                t += law.spin_torque(&g, radius[a], w_rel, fn_mag, &mut wsprings[w].spin, dt);
                             }
                             wouts[w] = WallOut {
                                 touching: true,
                                 sliding: r.sliding,
                                 overlap: g.overlap,
+                                n: g.n,
                                 f_normal: r.f_normal,
                                 f_tangential: r.f_tangential,
                             };
@@ -281,19 +381,34 @@ impl Simulation {
     }
 }
 
-/// One particle pair's contact at the current state: force, torques, updated springs. Returns
-/// an empty result (and zeroes the springs) when the pair does not touch.
+/// The periodicity a pair is evaluated in.
+#[derive(Debug, Clone, Copy)]
+struct PairFrame {
+    pbc: PeriodicBox,
+    sector: Option<Sector>,
+}
+
+/// One particle pair's contact at the current state: force, torques, updated springs, all in
+/// i's frame (j enters as its image rotated by `image` Θ). Returns an empty result (and zeroes
+/// the springs) when the pair does not touch.
 #[inline]
 fn pair_contact(
     law: &Law,
-    pbc: &PeriodicBox,
+    frame: &PairFrame,
     p: &Particles,
-    (i, j): (usize, usize),
+    (i, j, image): (usize, usize, i8),
     spring: &mut DVec3,
     spin: Option<&mut SpinSprings>,
     dt: f64,
 ) -> PairOut {
-    let r_ij = pbc.min_image(p.pos[i] - p.pos[j]);
+    let (x_j, v_j, w_j) = match (image, &frame.sector) {
+        (0, _) | (_, None) => (p.pos[j], p.vel[j], p.omega[j]),
+        (k, Some(sec)) => {
+            let k = k as i32;
+            (sec.rotate(p.pos[j], k), sec.rotate(p.vel[j], k), sec.rotate(p.omega[j], k))
+        }
+    };
+    let r_ij = frame.pbc.min_image(p.pos[i] - x_j);
     let Some(g) = pair_geometry(r_ij, p.radius[i], p.radius[j]) else {
         *spring = DVec3::ZERO;
         if let Some(s) = spin {
@@ -301,13 +416,13 @@ fn pair_contact(
         }
         return PairOut::default();
     };
-    let v_ij = contact_velocity(&g, p.vel[i], p.vel[j], p.omega[i], p.omega[j]);
+    let v_ij = contact_velocity(&g, p.vel[i], v_j, p.omega[i], w_j);
     let r = law.evaluate(&g, v_ij, *spring, dt);
     *spring = r.spring;
     let (mut torque_i, mut torque_j) = (r.torque_i, r.torque_j);
     if let Some(s) = spin {
         let a_red = reduced_radius(p.radius[i], p.radius[j]);
-        let t = law.spin_torque(&g, a_red, p.omega[i] - p.omega[j], r.f_normal.dot(g.n), s, dt);
+        let t = law.spin_torque(&g, a_red, p.omega[i] - w_j, r.f_normal.dot(g.n), s, dt);
         torque_i += t;
         torque_j -= t;
     }
@@ -320,5 +435,6 @@ fn pair_contact(
         f_tangential: r.f_tangential,
         torque_i,
         torque_j,
+        image,
     }
 }

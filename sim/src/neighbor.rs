@@ -10,7 +10,7 @@
 
 use glam::DVec3;
 
-use crate::boundary::PeriodicBox;
+use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::SpinSprings;
 use crate::state::{Kind, Particles};
 
@@ -19,6 +19,9 @@ use crate::state::{Kind, Particles};
 pub struct PairList {
     pub i: Vec<u32>,
     pub j: Vec<u32>,
+    /// Angular-periodic image of j seen from i: the partner is j rotated by `image` Θ
+    /// (always 0 without a sector). Kept up to date when particles wrap.
+    pub image: Vec<i8>,
     /// Tangential spring ξ [m] (zero while not touching).
     pub spring: Vec<DVec3>,
     /// Rolling and torsion springs, one per pair when `spin_enabled`, else empty.
@@ -50,6 +53,8 @@ pub struct PairOut {
     pub f_tangential: DVec3,
     pub torque_i: DVec3,
     pub torque_j: DVec3,
+    /// Image index of j in this evaluation (forces on j are rotated back by −image Θ).
+    pub image: i8,
 }
 
 /// Why a list cannot be built for a box.
@@ -96,12 +101,34 @@ impl PairList {
     }
 
     /// Rebuilds the list from the current positions, carrying springs of surviving pairs.
-    pub fn rebuild(&mut self, particles: &Particles, pbc: &PeriodicBox) {
+    /// With a `sector`, particles within reach of a face also appear as images across it.
+    pub fn rebuild(&mut self, particles: &Particles, pbc: &PeriodicBox, sector: Option<&Sector>) {
         let n = particles.len();
-        let (cells, grid) = CellGrid::bin(particles, pbc, 2.0 * particles.radius_max() + self.skin);
+        let reach = 2.0 * particles.radius_max() + self.skin;
+        // Sites: every particle, plus its images near the sector faces.
+        let mut site_pos = particles.pos.clone();
+        let mut site_owner: Vec<u32> = (0..n as u32).collect();
+        let mut site_image = vec![0i8; n];
+        if let Some(sec) = sector {
+            for b in 0..n {
+                let (d0, d1) = sec.face_distances(particles.pos[b]);
+                if d0 < reach {
+                    site_pos.push(sec.rotate(particles.pos[b], 1));
+                    site_owner.push(b as u32);
+                    site_image.push(1);
+                }
+                if d1 < reach {
+                    site_pos.push(sec.rotate(particles.pos[b], -1));
+                    site_owner.push(b as u32);
+                    site_image.push(-1);
+                }
+            }
+        }
+        let (cells, grid) = CellGrid::bin(&site_pos, pbc, reach);
         let mut new_i = Vec::with_capacity(self.i.len().max(4 * n));
         let mut new_j = Vec::with_capacity(self.i.len().max(4 * n));
-        let mut candidates: Vec<u32> = Vec::with_capacity(64);
+        let mut new_image = Vec::with_capacity(self.i.len().max(4 * n));
+        let mut candidates: Vec<(u32, i8)> = Vec::with_capacity(64);
         let mut stencil: Vec<usize> = Vec::with_capacity(27);
         for a in 0..n {
             let pa = particles.pos[a];
@@ -110,21 +137,23 @@ impl PairList {
             candidates.clear();
             grid.stencil(grid.cell_of(pa), &mut stencil);
             for &c in &stencil {
-                for &b in &cells.members[cells.start[c]..cells.start[c + 1]] {
-                    let b = b as usize;
+                for &q in &cells.members[cells.start[c]..cells.start[c + 1]] {
+                    let q = q as usize;
+                    let b = site_owner[q] as usize;
                     if b <= a || (!free_a && particles.kind[b] != Kind::Free) {
                         continue;
                     }
                     let cut = ra + particles.radius[b] + self.skin;
-                    if pbc.min_image(pa - particles.pos[b]).length_squared() < cut * cut {
-                        candidates.push(b as u32);
+                    if pbc.min_image(pa - site_pos[q]).length_squared() < cut * cut {
+                        candidates.push((b as u32, site_image[q]));
                     }
                 }
             }
             candidates.sort_unstable();
-            for &b in &candidates {
+            for &(b, image) in &candidates {
                 new_i.push(a as u32);
                 new_j.push(b);
+                new_image.push(image);
             }
         }
         // Carry springs: both lists are sorted by (i, j).
@@ -146,6 +175,7 @@ impl PairList {
         }
         self.i = new_i;
         self.j = new_j;
+        self.image = new_image;
         self.spring = new_spring;
         self.spin = new_spin;
         self.out = vec![PairOut::default(); self.i.len()];
@@ -169,6 +199,29 @@ impl PairList {
                     self.spin[k] = sorted[s].3;
                 }
             }
+        }
+    }
+
+    /// Particle `p` wrapped across a sector face: its position, velocity and spin were rotated
+    /// by −k Θ. Rotates the springs it owns (pairs where it is i; springs live in i's frame),
+    /// shifts the image index of all its pairs and its reference position.
+    pub fn on_wrap(&mut self, p: usize, k: i32, sector: &Sector) {
+        for &e in &self.entries[self.offsets[p] as usize..self.offsets[p + 1] as usize] {
+            let pair = (e >> 1) as usize;
+            if e & 1 == 0 {
+                self.image[pair] -= k as i8;
+                self.spring[pair] = sector.rotate(self.spring[pair], -k);
+                if self.spin_enabled {
+                    let s = &mut self.spin[pair];
+                    s.rolling = sector.rotate(s.rolling, -k);
+                    s.torsion = sector.rotate(s.torsion, -k);
+                }
+            } else {
+                self.image[pair] += k as i8;
+            }
+        }
+        if let Some(r) = self.ref_pos.get_mut(p) {
+            *r = sector.rotate(*r, -k);
         }
     }
 
@@ -212,14 +265,14 @@ struct CellGrid {
 }
 
 impl CellGrid {
-    fn bin(particles: &Particles, pbc: &PeriodicBox, min_cell: f64) -> (CellMembers, CellGrid) {
+    fn bin(positions: &[DVec3], pbc: &PeriodicBox, min_cell: f64) -> (CellMembers, CellGrid) {
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for p in &particles.pos {
+        for p in positions {
             lo = lo.min(*p);
             hi = hi.max(*p);
         }
-        if particles.is_empty() {
+        if positions.is_empty() {
             lo = DVec3::ZERO;
             hi = DVec3::ZERO;
         }
@@ -238,7 +291,7 @@ impl CellGrid {
         let grid = CellGrid { origin, size, dims, periodic: pbc.periodic };
         let ncell = dims[0] * dims[1] * dims[2];
         let mut count = vec![0usize; ncell + 1];
-        let cell: Vec<usize> = particles.pos.iter().map(|p| grid.cell_of(*p)).collect();
+        let cell: Vec<usize> = positions.iter().map(|p| grid.cell_of(*p)).collect();
         for &c in &cell {
             count[c + 1] += 1;
         }
@@ -246,7 +299,7 @@ impl CellGrid {
             count[c + 1] += count[c];
         }
         let start = count.clone();
-        let mut members = vec![0u32; particles.len()];
+        let mut members = vec![0u32; positions.len()];
         for (p, &c) in cell.iter().enumerate() {
             members[count[c]] = p as u32;
             count[c] += 1;
@@ -321,7 +374,7 @@ mod tests {
         let particles = random_particles(600, l, 3);
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [true, true, false]);
         let mut list = PairList::new(0.01, false);
-        list.rebuild(&particles, &pbc);
+        list.rebuild(&particles, &pbc, None);
         let mut brute = Vec::new();
         for a in 0..particles.len() {
             for b in a + 1..particles.len() {
@@ -342,12 +395,12 @@ mod tests {
         let particles = random_particles(300, l, 5);
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [false; 3]);
         let mut list = PairList::new(0.02, false);
-        list.rebuild(&particles, &pbc);
+        list.rebuild(&particles, &pbc, None);
         for (k, s) in list.spring.iter_mut().enumerate() {
             *s = DVec3::splat(k as f64);
         }
         let before: Vec<_> = (0..list.len()).map(|k| (list.i[k], list.j[k], list.spring[k])).collect();
-        list.rebuild(&particles, &pbc);
+        list.rebuild(&particles, &pbc, None);
         let after: Vec<_> = (0..list.len()).map(|k| (list.i[k], list.j[k], list.spring[k])).collect();
         assert_eq!(before, after);
     }
@@ -357,7 +410,7 @@ mod tests {
         let particles = random_particles(200, 1.0, 9);
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [false; 3]);
         let mut list = PairList::new(0.05, false);
-        list.rebuild(&particles, &pbc);
+        list.rebuild(&particles, &pbc, None);
         for p in 0..particles.len() {
             let partners: Vec<u32> = list.entries[list.offsets[p] as usize..list.offsets[p + 1] as usize]
                 .iter()

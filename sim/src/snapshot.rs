@@ -9,7 +9,7 @@ use crate::contact::SpinSprings;
 use crate::engine::Simulation;
 use crate::rng::Rng;
 use crate::state::Kind;
-use crate::walls::WallSprings;
+use crate::walls::{Motion, Shape, Wall, WallSprings};
 
 fn vec3(v: DVec3) -> v1::Vec3 {
     v1::Vec3 { x: v.x, y: v.y, z: v.z }
@@ -32,6 +32,33 @@ fn unpack(field: &str, xs: &[f64], n: usize) -> Result<Vec<DVec3>, String> {
         return Err(format!("checkpoint field `{field}` has {} values, expected {}", xs.len(), 3 * n));
     }
     Ok(xs.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect())
+}
+
+fn wall_message(w: &Wall) -> v1::Wall {
+    let mut m = v1::Wall { name: w.name.clone(), ..Default::default() };
+    match w.shape {
+        Shape::Plane { point0, normal } => {
+            m.shape = v1::wall::Shape::Plane as i32;
+            m.point_m = Some(vec3(point0));
+            m.normal = Some(vec3(normal));
+        }
+        Shape::CylinderOutside { radius } => {
+            m.shape = v1::wall::Shape::CylinderOutside as i32;
+            m.radius_m = radius;
+        }
+        Shape::CylinderInside { radius } => {
+            m.shape = v1::wall::Shape::CylinderInside as i32;
+            m.radius_m = radius;
+        }
+    }
+    match w.motion {
+        Motion::Translate { velocity } => m.velocity_m_per_s = Some(vec3(velocity)),
+        Motion::RotateZ { omega, r_min } => {
+            m.omega_rad_per_s = omega;
+            m.rotation_r_min_m = r_min;
+        }
+    }
+    m
 }
 
 /// The git revision baked in at build time.
@@ -68,16 +95,7 @@ pub fn scene_message(spec: &SceneSpec, sim: &Simulation, derived: &DerivedNumber
             periodic_x: spec.periodic[0],
             periodic_y: spec.periodic[1],
         }),
-        walls: sim
-            .walls
-            .iter()
-            .map(|w| v1::PlaneWall {
-                point_m: Some(vec3(w.point0)),
-                normal: Some(vec3(w.normal)),
-                velocity_m_per_s: Some(vec3(w.velocity)),
-                name: w.name.clone(),
-            })
-            .collect(),
+        walls: sim.walls.iter().map(wall_message).collect(),
         output: Some(v1::OutputSchedule {
             states_every_s: spec.output.states_every,
             contacts_every_s: spec.output.contacts_every,
@@ -103,6 +121,7 @@ pub fn scene_message(spec: &SceneSpec, sim: &Simulation, derived: &DerivedNumber
         skin_m: skin,
         parent_log: String::new(),
         parent_checkpoint_time_s: 0.0,
+        split_bottom: None,
     }
 }
 
@@ -151,7 +170,11 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
             continue;
         }
         let (i, j) = (pairs.i[k] as usize, pairs.j[k] as usize);
-        let branch = sim.pbc.min_image(p.pos[i] - p.pos[j]);
+        let x_j = match sim.sector {
+            Some(sec) if o.image != 0 => sec.rotate(p.pos[j], o.image as i32),
+            _ => p.pos[j],
+        };
+        let branch = sim.pbc.min_image(p.pos[i] - x_j);
         push(
             i,
             p.id[j],
@@ -167,15 +190,15 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
     }
     let stride = sim.wall_stride();
     for i in 0..p.len() {
-        for (w, wall) in sim.walls.iter().enumerate() {
+        for w in 0..sim.walls.len() {
             let o = &sim.wall_out[i * stride + w];
             if o.touching {
-                let branch = (p.radius[i] - 0.5 * o.overlap) * wall.normal;
+                let branch = (p.radius[i] - 0.5 * o.overlap) * o.n;
                 push(
                     i,
                     w as u32,
                     v1::PartnerKind::Wall,
-                    wall.normal,
+                    o.n,
                     o.overlap,
                     branch,
                     o.f_normal,
@@ -244,6 +267,15 @@ pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
         rng_state: sim.rng.state().to_vec(),
         wall_displacement_m,
         mu: sim.law.tangential.mu,
+        wall_omega_rad_per_s: sim
+            .walls
+            .iter()
+            .map(|w| match w.motion {
+                Motion::RotateZ { omega, .. } => omega,
+                Motion::Translate { .. } => 0.0,
+            })
+            .collect(),
+        phase: sim.phase.clone(),
     }
 }
 
@@ -304,7 +336,20 @@ pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> 
         }
     }
     pair_springs.sort_by_key(|s| (s.0, s.1));
-    sim.pairs.rebuild(&sim.particles, &sim.pbc);
+    if ck.wall_omega_rad_per_s.len() != sim.walls.len() {
+        return Err(format!(
+            "checkpoint has {} wall rotation rates for {} walls",
+            ck.wall_omega_rad_per_s.len(),
+            sim.walls.len()
+        ));
+    }
+    for (w, &om) in sim.walls.iter_mut().zip(&ck.wall_omega_rad_per_s) {
+        if let Motion::RotateZ { omega, .. } = &mut w.motion {
+            *omega = om;
+        }
+    }
+    sim.phase = ck.phase.clone();
+    sim.rebuild_pairs();
     sim.pairs.set_springs(&pair_springs);
     // The pair outputs of the last evaluation are not state; recomputing them would advance the
     // springs, so mark the stored forces valid and let the next step evaluate afresh.

@@ -1,20 +1,42 @@
-//! Planar walls moving rigidly with a prescribed velocity.
+//! Walls: planes and coaxial cylinders about the z axis, each moving rigidly (translation, or
+//! rotation about z, optionally only outside a split radius as the split bottom of the paper).
+//! Walls are contact partners of infinite mass; the velocity of the wall material at the
+//! contact point enters the contact velocity.
 
 use glam::DVec3;
 
 use crate::config::WallSpec;
-use crate::contact::SpinSprings;
+use crate::contact::{Geometry, SpinSprings, plane_geometry};
+
+/// The surface of a wall.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// Plane through `point0` (+ displacement) with unit `normal` pointing into the domain.
+    Plane { point0: DVec3, normal: DVec3 },
+    /// Cylinder of radius `radius` about the z axis, particles outside it (r > R): the inner
+    /// cylinder of a ring cell.
+    CylinderOutside { radius: f64 },
+    /// Cylinder of radius `radius` about the z axis, particles inside it (r < R): the outer
+    /// cylinder of a ring cell.
+    CylinderInside { radius: f64 },
+}
+
+/// How the wall material moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Motion {
+    /// Rigid translation with `velocity` [m/s] (zero: static).
+    Translate { velocity: DVec3 },
+    /// Rotation about the z axis at `omega` [rad/s] of the material at cylindrical radius
+    /// r >= `r_min` [m]; the material inside r_min is static (the split bottom).
+    RotateZ { omega: f64, r_min: f64 },
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wall {
     pub name: String,
-    /// Point on the plane at t = 0 [m].
-    pub point0: DVec3,
-    /// Unit normal into the domain.
-    pub normal: DVec3,
-    /// Velocity [m/s].
-    pub velocity: DVec3,
-    /// Displacement since t = 0 [m], accumulated step by step (checkpointed).
+    pub shape: Shape,
+    pub motion: Motion,
+    /// Displacement of a translating wall since t = 0 [m] (checkpointed).
     pub displacement: DVec3,
 }
 
@@ -22,23 +44,80 @@ impl Wall {
     pub fn from_spec(s: &WallSpec) -> Self {
         Self {
             name: s.name.clone(),
-            point0: s.point,
-            normal: s.normal,
-            velocity: s.velocity,
+            shape: Shape::Plane { point0: s.point, normal: s.normal },
+            motion: Motion::Translate { velocity: s.velocity },
             displacement: DVec3::ZERO,
         }
     }
 
-    /// Current point on the plane [m].
-    #[inline]
-    pub fn point(&self) -> DVec3 {
-        self.point0 + self.displacement
+    /// True when the wall material moves at all (static walls skip the kinematics).
+    pub fn moves(&self) -> bool {
+        match self.motion {
+            Motion::Translate { velocity } => velocity != DVec3::ZERO,
+            Motion::RotateZ { omega, .. } => omega != 0.0,
+        }
     }
 
-    /// True when the wall moves at all (static walls skip the kinematics).
-    pub fn moves(&self) -> bool {
-        self.velocity != DVec3::ZERO
+    /// Velocity of the wall material at `x` [m/s].
+    #[inline]
+    pub fn velocity_at(&self, x: DVec3) -> DVec3 {
+        match self.motion {
+            Motion::Translate { velocity } => velocity,
+            Motion::RotateZ { omega, r_min } => {
+                if x.x * x.x + x.y * x.y >= r_min * r_min {
+                    DVec3::new(-omega * x.y, omega * x.x, 0.0)
+                } else {
+                    DVec3::ZERO
+                }
+            }
+        }
     }
+
+    /// Angular velocity of the wall material at `x` [rad/s] (the spin of a particle glued there).
+    #[inline]
+    pub fn spin_at(&self, x: DVec3) -> DVec3 {
+        match self.motion {
+            Motion::Translate { .. } => DVec3::ZERO,
+            Motion::RotateZ { omega, r_min } => {
+                if x.x * x.x + x.y * x.y >= r_min * r_min {
+                    DVec3::new(0.0, 0.0, omega)
+                } else {
+                    DVec3::ZERO
+                }
+            }
+        }
+    }
+
+    /// Contact geometry of a sphere (centre `x`, radius `a`) with this wall, `None` when apart.
+    #[inline]
+    pub fn geometry(&self, x: DVec3, a: f64) -> Option<Geometry> {
+        match self.shape {
+            Shape::Plane { point0, normal } => plane_geometry(x, a, point0 + self.displacement, normal),
+            Shape::CylinderOutside { radius } => cylinder_geometry(x, a, radius, 1.0),
+            Shape::CylinderInside { radius } => cylinder_geometry(x, a, radius, -1.0),
+        }
+    }
+
+    /// Advances the wall's own kinematic state by `dt` [s].
+    pub fn advance(&mut self, dt: f64) {
+        if let Motion::Translate { velocity } = self.motion {
+            self.displacement += velocity * dt;
+        }
+    }
+}
+
+/// Sphere against a z-axis cylinder of radius `radius`; `side` = +1 for particles outside it,
+/// −1 for particles inside. The normal points from the wall to the particle (radially).
+#[inline]
+fn cylinder_geometry(x: DVec3, a: f64, radius: f64, side: f64) -> Option<Geometry> {
+    let r = (x.x * x.x + x.y * x.y).sqrt();
+    let dist = side * (r - radius);
+    let overlap = a - dist;
+    if overlap <= 0.0 || dist <= 0.0 || r == 0.0 {
+        return None;
+    }
+    let n = DVec3::new(side * x.x / r, side * x.y / r, 0.0);
+    Some(Geometry { n, overlap, lever_i: a - 0.5 * overlap, lever_j: 0.0 })
 }
 
 /// Result of one particle–wall contact in the last force evaluation.
@@ -47,6 +126,8 @@ pub struct WallOut {
     pub touching: bool,
     pub sliding: bool,
     pub overlap: f64,
+    /// Unit normal from the wall to the particle.
+    pub n: DVec3,
     pub f_normal: DVec3,
     pub f_tangential: DVec3,
 }
@@ -58,4 +139,38 @@ pub struct WallSprings {
     pub tangential: DVec3,
     /// Rolling and torsion springs (zero unless those resistances are on).
     pub spin: SpinSprings,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cylinders_push_radially_towards_the_gap() {
+        let inner = Wall {
+            name: "in".into(),
+            shape: Shape::CylinderOutside { radius: 1.0 },
+            motion: Motion::RotateZ { omega: 0.0, r_min: 0.0 },
+            displacement: DVec3::ZERO,
+        };
+        let g = inner.geometry(DVec3::new(0.0, 1.05, 0.3), 0.1).unwrap();
+        assert!((g.overlap - 0.05).abs() < 1e-12 && (g.n - DVec3::Y).length() < 1e-15);
+        let outer = Wall { shape: Shape::CylinderInside { radius: 2.0 }, ..inner.clone() };
+        let g = outer.geometry(DVec3::new(1.95, 0.0, 0.0), 0.1).unwrap();
+        assert!((g.overlap - 0.05).abs() < 1e-12 && (g.n + DVec3::X).length() < 1e-15);
+        assert!(outer.geometry(DVec3::new(1.5, 0.0, 0.0), 0.1).is_none());
+    }
+
+    #[test]
+    fn split_bottom_rotates_only_outside_split() {
+        let w = Wall {
+            name: "bottom".into(),
+            shape: Shape::Plane { point0: DVec3::ZERO, normal: DVec3::Z },
+            motion: Motion::RotateZ { omega: 2.0, r_min: 0.5 },
+            displacement: DVec3::ZERO,
+        };
+        assert_eq!(w.velocity_at(DVec3::new(0.4, 0.0, 0.0)), DVec3::ZERO);
+        assert_eq!(w.velocity_at(DVec3::new(0.6, 0.0, 0.0)), DVec3::new(0.0, 1.2, 0.0));
+        assert_eq!(w.spin_at(DVec3::new(0.0, 0.7, 0.0)), DVec3::new(0.0, 0.0, 2.0));
+    }
 }

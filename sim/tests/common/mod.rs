@@ -7,7 +7,7 @@ use shearcell_sim::boundary::PeriodicBox;
 use shearcell_sim::config::ContactParams;
 use shearcell_sim::contact::Law;
 use shearcell_sim::state::{Kind, Particles};
-use shearcell_sim::walls::Wall;
+use shearcell_sim::walls::{Motion, Shape, Wall};
 
 pub const RHO: f64 = 2000.0;
 pub const A0: f64 = 1.1e-3;
@@ -30,7 +30,12 @@ pub fn open_box() -> PeriodicBox {
 }
 
 pub fn floor(velocity: DVec3) -> Wall {
-    Wall { name: "floor".into(), point0: DVec3::ZERO, normal: DVec3::Z, velocity, displacement: DVec3::ZERO }
+    Wall {
+        name: "floor".into(),
+        shape: Shape::Plane { point0: DVec3::ZERO, normal: DVec3::Z },
+        motion: Motion::Translate { velocity },
+        displacement: DVec3::ZERO,
+    }
 }
 
 pub fn sim_of(
