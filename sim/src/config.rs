@@ -51,12 +51,32 @@ pub struct RawScene {
     pub contact: RawContact,
     #[serde(default)]
     pub gravity: Option<[f64; 3]>,
-    pub domain: RawDomain,
+    pub domain: Option<RawDomain>,
     #[serde(default)]
     pub neighbor: RawNeighbor,
     #[serde(default)]
     pub walls: Vec<RawWall>,
-    pub particles: RawParticles,
+    pub particles: Option<RawParticles>,
+    /// The split-bottom ring shear cell (paper §2.2); replaces `domain`, `walls`, `particles`.
+    pub split_bottom: Option<RawSplitBottom>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSplitBottom {
+    pub r_inner: Option<f64>,
+    pub r_split: Option<f64>,
+    pub r_outer: Option<f64>,
+    pub sector_deg: Option<f64>,
+    pub rotation_hz: Option<f64>,
+    pub particles: u64,
+    pub glued_fraction: Option<f64>,
+    pub radius_min: Option<f64>,
+    pub radius_max: Option<f64>,
+    pub seed: Option<u64>,
+    pub settle_ke_ratio: Option<f64>,
+    pub settle_max: Option<f64>,
+    pub shear_time: f64,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -66,8 +86,8 @@ pub struct RawTime {
     pub dt: Option<f64>,
     /// Time step as a fraction of the smallest contact duration.
     pub dt_over_tc: Option<f64>,
-    /// End of the run [s].
-    pub end: f64,
+    /// End of the run [s] (for split-bottom scenes the protocol sets it).
+    pub end: Option<f64>,
     /// Run even though dt exceeds the stability limit.
     #[serde(default)]
     pub allow_unstable_dt: bool,
@@ -227,6 +247,59 @@ pub struct GenerateSpec {
 pub enum ParticleSource {
     File(PathBuf),
     Generate(GenerateSpec),
+    /// Inserted by the cell's own builder (split-bottom scenes).
+    Cell,
+}
+
+/// Paper values (§2.1–2.2), the defaults of `[split_bottom]`.
+pub mod paper {
+    /// Inner cylinder radius R_i [m].
+    pub const R_INNER: f64 = 0.0147;
+    /// Split radius R_s [m].
+    pub const R_SPLIT: f64 = 0.085;
+    /// Outer cylinder radius R_o [m].
+    pub const R_OUTER: f64 = 0.11;
+    /// Sector opening angle [deg].
+    pub const SECTOR_DEG: f64 = 90.0;
+    /// Rotation rate f_o of the outer part [1/s].
+    pub const ROTATION_HZ: f64 = 0.01;
+    /// Glued particles as a fraction of all particles ("about 3 %").
+    pub const GLUED_FRACTION: f64 = 0.03;
+    /// Radii uniform in [a_min, a_max] with a_min/a_max = 1/2 and mean a0 = 1.1 mm [m].
+    pub const RADIUS_MIN: f64 = 1.1e-3 * 2.0 / 3.0;
+    pub const RADIUS_MAX: f64 = 1.1e-3 * 4.0 / 3.0;
+}
+
+/// Default end of the preparation: kinetic energy below this fraction of the elastic energy
+/// stored in the contacts (the packing is then static to within its elastic vibrations).
+pub const DEFAULT_SETTLE_KE_RATIO: f64 = 1e-3;
+/// Default upper bound of the preparation [s].
+pub const DEFAULT_SETTLE_MAX_S: f64 = 2.0;
+
+/// The split-bottom cell (SI; angles in degrees as written).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SplitBottomSpec {
+    pub r_inner: f64,
+    pub r_split: f64,
+    pub r_outer: f64,
+    pub sector_deg: f64,
+    pub rotation_hz: f64,
+    /// Free particles inserted.
+    pub particles: usize,
+    pub glued_fraction: f64,
+    pub radius_min: f64,
+    pub radius_max: f64,
+    pub seed: u64,
+    pub settle_ke_ratio: f64,
+    pub settle_max: f64,
+    pub shear_time: f64,
+}
+
+impl SplitBottomSpec {
+    /// Ω = 2π f_o [rad/s].
+    pub fn omega(&self) -> f64 {
+        std::f64::consts::TAU * self.rotation_hz
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -262,6 +335,7 @@ pub struct SceneSpec {
     pub skin: Option<f64>,
     pub walls: Vec<WallSpec>,
     pub particles: ParticleSource,
+    pub split_bottom: Option<SplitBottomSpec>,
 }
 
 struct Checker<'a> {
@@ -340,7 +414,17 @@ fn check_scene(raw: RawScene, text: &str, file: &str, base: &Path) -> Result<Sce
         }
         (None, None) => TimeStep::FractionOfContactDuration(DEFAULT_DT_OVER_TC),
     };
-    let end_time = c.non_negative("time.end", raw.time.end, "s")?;
+    let split_bottom = raw.split_bottom.as_ref().map(|sb| check_split_bottom(&c, sb)).transpose()?;
+    let end_time = match (&split_bottom, raw.time.end) {
+        (Some(_), Some(_)) => {
+            return Err(c.invalid(
+                "`time.end` is set by the split-bottom protocol (settle_max + shear_time); remove it".into(),
+            ));
+        }
+        (Some(sb), None) => sb.settle_max + sb.shear_time,
+        (None, Some(end)) => c.non_negative("time.end", end, "s")?,
+        (None, None) => return Err(c.invalid("missing field `time.end` (end of the run [s])".into())),
+    };
     let opt = |field: &str, v: Option<f64>| -> Result<f64, ConfigError> {
         v.map_or(Ok(0.0), |v| c.non_negative(field, v, "s"))
     };
@@ -384,17 +468,25 @@ fn check_scene(raw: RawScene, text: &str, file: &str, base: &Path) -> Result<Sce
         torsion: resistance("torsion", &raw.contact.torsion)?,
     };
     let gravity = c.finite_vec("gravity", raw.gravity.unwrap_or([0.0, 0.0, -9.81]))?;
-    let domain_min = c.finite_vec("domain.min", raw.domain.min)?;
-    let domain_max = c.finite_vec("domain.max", raw.domain.max)?;
+    if split_bottom.is_some() && (raw.domain.is_some() || raw.particles.is_some() || !raw.walls.is_empty()) {
+        return Err(c.invalid("a `[split_bottom]` scene builds its own domain, walls and particles; remove `domain`, `walls` and `particles`".into()));
+    }
+    let domain = match (&raw.domain, &split_bottom) {
+        (Some(d), _) => d.clone(),
+        (None, Some(sb)) => RawDomain {
+            min: [-sb.r_outer, -sb.r_outer, 0.0],
+            max: [sb.r_outer, sb.r_outer, sb.r_outer],
+            periodic: vec![],
+        },
+        (None, None) => return Err(c.invalid("missing table `domain` (or a `[split_bottom]` cell)".into())),
+    };
+    let domain_min = c.finite_vec("domain.min", domain.min)?;
+    let domain_max = c.finite_vec("domain.max", domain.max)?;
     if !(domain_max.cmpgt(domain_min).all()) {
-        return Err(c.range(
-            "domain.max",
-            format!("{:?}", raw.domain.max),
-            "must exceed domain.min in every component",
-        ));
+        return Err(c.range("domain.max", format!("{:?}", domain.max), "must exceed domain.min in every component"));
     }
     let mut periodic = [false; 3];
-    for axis in &raw.domain.periodic {
+    for axis in &domain.periodic {
         match axis.as_str() {
             "x" => periodic[0] = true,
             "y" => periodic[1] = true,
@@ -419,7 +511,10 @@ fn check_scene(raw: RawScene, text: &str, file: &str, base: &Path) -> Result<Sce
             velocity,
         });
     }
-    let particles = match (&raw.particles.file, &raw.particles.generate) {
+    let no_particles = RawParticles { file: None, generate: None };
+    let raw_particles = raw.particles.as_ref().unwrap_or(&no_particles);
+    let particles = match (&raw_particles.file, &raw_particles.generate) {
+        (None, None) if split_bottom.is_some() => ParticleSource::Cell,
         (Some(_), Some(_)) | (None, None) => {
             return Err(
                 c.invalid("`particles` needs exactly one of `file` (a CSV path) or `generate` (a table)".into())
@@ -475,5 +570,63 @@ fn check_scene(raw: RawScene, text: &str, file: &str, base: &Path) -> Result<Sce
         skin,
         walls,
         particles,
+        split_bottom,
+    })
+}
+
+fn check_split_bottom(c: &Checker<'_>, sb: &RawSplitBottom) -> Result<SplitBottomSpec, ConfigError> {
+    let or = |v: Option<f64>, d: f64| v.unwrap_or(d);
+    let r_inner = c.positive("split_bottom.r_inner", or(sb.r_inner, paper::R_INNER), "m")?;
+    let r_split = c.positive("split_bottom.r_split", or(sb.r_split, paper::R_SPLIT), "m")?;
+    let r_outer = c.positive("split_bottom.r_outer", or(sb.r_outer, paper::R_OUTER), "m")?;
+    if !(r_inner < r_split && r_split < r_outer) {
+        return Err(c.range(
+            "split_bottom.r_split",
+            r_split,
+            &format!("must lie strictly between r_inner = {r_inner} m and r_outer = {r_outer} m"),
+        ));
+    }
+    let sector_deg = or(sb.sector_deg, paper::SECTOR_DEG);
+    if !(sector_deg > 0.0 && sector_deg <= 360.0) {
+        return Err(c.range("split_bottom.sector_deg", sector_deg, "must be in (0, 360] degrees"));
+    }
+    let rotation_hz = c.non_negative("split_bottom.rotation_hz", or(sb.rotation_hz, paper::ROTATION_HZ), "1/s")?;
+    if sb.particles == 0 {
+        return Err(c.range("split_bottom.particles", sb.particles, "must be >= 1 (free particles to insert)"));
+    }
+    let glued_fraction = or(sb.glued_fraction, paper::GLUED_FRACTION);
+    if !(0.0..0.5).contains(&glued_fraction) {
+        return Err(c.range("split_bottom.glued_fraction", glued_fraction, "must be in [0, 0.5)"));
+    }
+    let radius_min = c.positive("split_bottom.radius_min", or(sb.radius_min, paper::RADIUS_MIN), "m")?;
+    let radius_max = c.positive("split_bottom.radius_max", or(sb.radius_max, paper::RADIUS_MAX), "m")?;
+    if radius_max < radius_min {
+        return Err(c.range("split_bottom.radius_max", radius_max, "must be >= radius_min [m]"));
+    }
+    if r_outer - r_inner < 8.0 * radius_max {
+        return Err(c.range(
+            "split_bottom.r_outer",
+            r_outer,
+            "the gap r_outer - r_inner must hold at least 4 particle diameters",
+        ));
+    }
+    let settle_ke_ratio = or(sb.settle_ke_ratio, DEFAULT_SETTLE_KE_RATIO);
+    if !(settle_ke_ratio > 0.0 && settle_ke_ratio < 1.0) {
+        return Err(c.range("split_bottom.settle_ke_ratio", settle_ke_ratio, "must be in (0, 1)"));
+    }
+    Ok(SplitBottomSpec {
+        r_inner,
+        r_split,
+        r_outer,
+        sector_deg,
+        rotation_hz,
+        particles: sb.particles as usize,
+        glued_fraction,
+        radius_min,
+        radius_max,
+        seed: sb.seed.unwrap_or(1),
+        settle_ke_ratio,
+        settle_max: c.positive("split_bottom.settle_max", or(sb.settle_max, DEFAULT_SETTLE_MAX_S), "s")?,
+        shear_time: c.non_negative("split_bottom.shear_time", sb.shear_time, "s")?,
     })
 }

@@ -43,6 +43,8 @@ pub struct Simulation {
     pub rng: Rng,
     /// Protocol phase (`prepare`, `shear`; empty for single-phase scenes), checkpointed.
     pub phase: String,
+    /// Step at which the current phase began.
+    pub phase_start_step: u64,
     forces_valid: bool,
 }
 
@@ -73,6 +75,7 @@ impl Simulation {
             pairs: PairList::new(skin, law.has_spin_resistance()),
             rng: Rng::seed_from(0),
             phase: String::new(),
+            phase_start_step: 0,
             forces_valid: false,
         }
     }

@@ -8,6 +8,7 @@ pub mod contact;
 pub mod engine;
 pub mod neighbor;
 pub mod output;
+pub mod protocol;
 pub mod rng;
 pub mod run;
 pub mod scene;

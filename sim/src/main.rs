@@ -9,6 +9,7 @@ use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
 use shearcell_sim::config::{SceneSpec, load_scene_file, parse_scene};
 use shearcell_sim::output::{McapSink, Sink};
+use shearcell_sim::protocol::run_split_bottom;
 use shearcell_sim::run::{RunOptions, Schedule, run};
 use shearcell_sim::scene::{self, DEFAULT_SCENE, EMBEDDED};
 use shearcell_sim::snapshot;
@@ -47,9 +48,13 @@ struct RunArgs {
     /// Overwrite the output file if it exists.
     #[arg(long)]
     force: bool,
-    /// Override the scene's end time [s].
+    /// Override the scene's end time [s] (box scenes), or its shearing time (split-bottom).
     #[arg(long, value_name = "SECONDS")]
     end: Option<f64>,
+    /// Split-bottom scenes: stop after the preparation; the log ends in a checkpoint from which
+    /// shearing branches start (`--from`).
+    #[arg(long)]
+    prepare_only: bool,
     /// Worker threads (default: all cores). Results are identical for any count.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -138,7 +143,13 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         if !(end.is_finite() && end >= 0.0) {
             bail!("--end {end} must be a non-negative time in seconds");
         }
-        spec.end_time = end;
+        match &mut spec.split_bottom {
+            Some(sb) => {
+                sb.shear_time = end;
+                spec.end_time = sb.settle_max + end;
+            }
+            None => spec.end_time = end,
+        }
     }
     if let Some(t) = args.threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
@@ -172,7 +183,15 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         opts.end_step,
         out.display()
     );
-    let end = run(&mut sim, &mut sink, schedule, &opts)?;
+    let end = match &spec.split_bottom {
+        Some(sb) => run_split_bottom(&mut sim, &mut sink, schedule, &opts, sb, spec.contact.mu, args.prepare_only)?,
+        None => {
+            if args.prepare_only {
+                bail!("--prepare-only needs a split-bottom scene (this one has no preparation phase)");
+            }
+            run(&mut sim, &mut sink, schedule, &opts)?
+        }
+    };
     let rate = end.steps as f64 * sim.particles.len() as f64 / end.wall_seconds.max(1e-9);
     eprintln!(
         "sim: {:?} after {} steps, t = {:.4} s, {:.1} s wall, {:.3e} particle-steps/s{}",

@@ -98,6 +98,155 @@ pub fn blow_up(sim: &Simulation, max_overlap_ratio: f64) -> Option<String> {
         .then(|| format!("overlap reached {r:.3} of a radius (limit {max_overlap_ratio}) at t = {} s", sim.time))
 }
 
+/// When a stage of stepping ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Until {
+    /// At this absolute step.
+    Step(u64),
+    /// When kinetic (translational + rotational) energy < `ke_ratio` × elastic energy, checked
+    /// every `check_every` steps once the time is at least `min_time` [s]; at `max_step` at the
+    /// latest.
+    Settled { ke_ratio: f64, min_time: f64, max_step: u64, check_every: u64 },
+}
+
+/// How a stage ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StageEnd {
+    /// `EndTime` when the stage reached its end (settled, or its step); otherwise why it stopped.
+    pub reason: v1::StopReason,
+    pub detail: String,
+}
+
+/// A run in progress: the wall clock and the last good checkpoint.
+#[derive(Debug)]
+pub struct Runner {
+    started: Instant,
+    first_step: u64,
+    last_good_checkpoint: u64,
+}
+
+impl Runner {
+    /// Writes the run-started event and, for a fresh run, the outputs of step 0.
+    pub fn start(
+        sim: &mut Simulation,
+        sink: &mut dyn Sink,
+        schedule: Schedule,
+        opts: &RunOptions,
+    ) -> Result<Self, RunError> {
+        sink.event(&event(
+            sim,
+            v1::event::Kind::RunStarted(v1::RunStarted {
+                threads: opts.threads,
+                command_line: opts.command_line.clone(),
+            }),
+        ))?;
+        sim.ensure_forces();
+        if sim.step == 0 {
+            write_due(sim, sink, schedule, true)?;
+        }
+        sink.flush()?;
+        Ok(Self { started: Instant::now(), first_step: sim.step, last_good_checkpoint: sim.step })
+    }
+
+    /// Steps until `until`, a signal or a blow-up, writing outputs on `schedule`.
+    pub fn advance(
+        &mut self,
+        sim: &mut Simulation,
+        sink: &mut dyn Sink,
+        schedule: Schedule,
+        opts: &RunOptions,
+        until: Until,
+    ) -> Result<StageEnd, RunError> {
+        let stage_first = sim.step;
+        let last = match until {
+            Until::Step(s) => s,
+            Until::Settled { max_step, .. } => max_step,
+        };
+        let bar = progress_bar(opts, last.saturating_sub(stage_first), sim.particles.len());
+        let mut end = StageEnd { reason: v1::StopReason::EndTime, detail: String::new() };
+        while sim.step < last {
+            sim.step();
+            let check_now = due(schedule.diagnostics.clamp(1, 200), sim.step);
+            if check_now && let Some(why) = blow_up(sim, opts.max_overlap_ratio) {
+                end = StageEnd {
+                    reason: v1::StopReason::BlowUp,
+                    detail: format!("{why}; the last good checkpoint is at step {}", self.last_good_checkpoint),
+                };
+                break;
+            }
+            if write_due(sim, sink, schedule, false)? {
+                self.last_good_checkpoint = sim.step;
+            }
+            if let Some(bar) = &bar
+                && sim.step.is_multiple_of(50)
+            {
+                bar.set_position(sim.step - stage_first);
+                bar.set_message(format!("{} t = {:.4} s", opts.phase, sim.time));
+            }
+            if opts.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
+                end = StageEnd {
+                    reason: v1::StopReason::Signal,
+                    detail: format!("stopped by a signal at step {}", sim.step),
+                };
+                break;
+            }
+            if let Until::Settled { ke_ratio, min_time, check_every, .. } = until
+                && sim.time >= min_time
+                && sim.step.is_multiple_of(check_every.max(1))
+            {
+                let ke = sim.particles.kinetic_translational() + sim.particles.kinetic_rotational();
+                let elastic = sim.elastic_normal() + sim.elastic_tangential();
+                if elastic > 0.0 && ke < ke_ratio * elastic {
+                    break;
+                }
+            }
+        }
+        if let Some(bar) = &bar {
+            bar.finish_and_clear();
+        }
+        Ok(end)
+    }
+
+    /// Ends the run: a final checkpoint (unless it blew up or one was just written), the stop
+    /// event, and a properly closed log.
+    pub fn finish(
+        self,
+        sim: &Simulation,
+        sink: &mut dyn Sink,
+        schedule: Schedule,
+        end: StageEnd,
+    ) -> Result<RunEnd, RunError> {
+        if end.reason != v1::StopReason::BlowUp && (schedule.checkpoint == 0 || !due(schedule.checkpoint, sim.step)) {
+            write_checkpoint(sim, sink)?;
+        }
+        sink.event(&event(
+            sim,
+            v1::event::Kind::RunStopped(v1::RunStopped { reason: end.reason as i32, detail: end.detail.clone() }),
+        ))?;
+        sink.flush()?;
+        sink.finish()?;
+        Ok(RunEnd {
+            reason: end.reason,
+            detail: end.detail,
+            steps: sim.step - self.first_step,
+            wall_seconds: self.started.elapsed().as_secs_f64(),
+        })
+    }
+}
+
+/// Writes a checkpoint and its event.
+pub fn write_checkpoint(sim: &Simulation, sink: &mut dyn Sink) -> Result<(), RunError> {
+    sink.checkpoint(&snapshot::checkpoint(sim))?;
+    sink.event(&event(sim, v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step: sim.step })))?;
+    Ok(())
+}
+
+/// Writes an event at the current time.
+pub fn write_event(sim: &Simulation, sink: &mut dyn Sink, kind: v1::event::Kind) -> Result<(), RunError> {
+    sink.event(&event(sim, kind))?;
+    Ok(())
+}
+
 /// Runs `sim` until `opts.end_step`, writing to `sink`. The scene must already be written.
 pub fn run(
     sim: &mut Simulation,
@@ -105,60 +254,9 @@ pub fn run(
     schedule: Schedule,
     opts: &RunOptions,
 ) -> Result<RunEnd, RunError> {
-    let started = Instant::now();
-    let first_step = sim.step;
-    sink.event(&event(
-        sim,
-        v1::event::Kind::RunStarted(v1::RunStarted { threads: opts.threads, command_line: opts.command_line.clone() }),
-    ))?;
-    sim.ensure_forces();
-    if sim.step == first_step && first_step == 0 {
-        write_due(sim, sink, schedule, true)?;
-    }
-    sink.flush()?;
-    let total = opts.end_step.saturating_sub(first_step);
-    let bar = progress_bar(opts, total, sim.particles.len());
-    let mut last_good_checkpoint = sim.step;
-    let mut reason = v1::StopReason::EndTime;
-    let mut detail = String::new();
-    while sim.step < opts.end_step {
-        sim.step();
-        let check_now = due(schedule.diagnostics.clamp(1, 200), sim.step);
-        if check_now && let Some(why) = blow_up(sim, opts.max_overlap_ratio) {
-            reason = v1::StopReason::BlowUp;
-            detail = format!("{why}; the last good checkpoint is at step {last_good_checkpoint}");
-            break;
-        }
-        if write_due(sim, sink, schedule, false)? {
-            last_good_checkpoint = sim.step;
-        }
-        if let Some(bar) = &bar
-            && sim.step.is_multiple_of(50)
-        {
-            bar.set_position(sim.step - first_step);
-            bar.set_message(format!("{} t = {:.4} s", opts.phase, sim.time));
-        }
-        if opts.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
-            reason = v1::StopReason::Signal;
-            detail = format!("stopped by a signal at step {}", sim.step);
-            break;
-        }
-    }
-    if let Some(bar) = &bar {
-        bar.finish_and_clear();
-    }
-    if reason != v1::StopReason::BlowUp && (schedule.checkpoint == 0 || !due(schedule.checkpoint, sim.step)) {
-        // Always end with a checkpoint so the run can be resumed or branched from its end.
-        sink.checkpoint(&snapshot::checkpoint(sim))?;
-        sink.event(&event(sim, v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step: sim.step })))?;
-    }
-    sink.event(&event(
-        sim,
-        v1::event::Kind::RunStopped(v1::RunStopped { reason: reason as i32, detail: detail.clone() }),
-    ))?;
-    sink.flush()?;
-    sink.finish()?;
-    Ok(RunEnd { reason, detail, steps: sim.step - first_step, wall_seconds: started.elapsed().as_secs_f64() })
+    let mut runner = Runner::start(sim, sink, schedule, opts)?;
+    let end = runner.advance(sim, sink, schedule, opts, Until::Step(opts.end_step))?;
+    runner.finish(sim, sink, schedule, end)
 }
 
 /// Writes the outputs due at this step; returns true when a checkpoint was written.

@@ -276,6 +276,7 @@ pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
             })
             .collect(),
         phase: sim.phase.clone(),
+        phase_start_step: sim.phase_start_step,
     }
 }
 
@@ -349,6 +350,7 @@ pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> 
         }
     }
     sim.phase = ck.phase.clone();
+    sim.phase_start_step = ck.phase_start_step;
     sim.rebuild_pairs();
     sim.pairs.set_springs(&pair_springs);
     // The pair outputs of the last evaluation are not state; recomputing them would advance the

@@ -3,6 +3,7 @@
 
 pub mod generate;
 pub mod particle_file;
+pub mod split_bottom;
 
 use glam::DVec3;
 
@@ -16,15 +17,32 @@ use crate::rng::Rng;
 use crate::state::{Kind, Particles};
 use crate::walls::Wall;
 
-/// Embedded scenes: `(name, description, TOML)`.
-pub const EMBEDDED: [(&str, &str, &str); 1] = [(
-    "box-demo",
-    "2000 paper particles poured into a periodic box and sheared by a moving floor (0.5 s)",
-    include_str!("../../scenes/box-demo.toml"),
-)];
+/// Embedded scenes: `(name, what it changes against the paper and its cost, TOML)`.
+pub const EMBEDDED: [(&str, &str, &str); 4] = [
+    (
+        "demo",
+        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; about 3 min on 2 cores",
+        include_str!("../../scenes/demo.toml"),
+    ),
+    (
+        "paper",
+        "the paper's cell: 90° sector, ~37000 particles, f_o = 0.01 1/s, 50 s of shearing; about 13 h on 2 cores at 4.8e6 particle-steps/s",
+        include_str!("../../scenes/paper.toml"),
+    ),
+    (
+        "sweep",
+        "reduced cell of the friction sweep: half size, 60°, ~2900 particles, f_o = 0.05 1/s, 10 s of shearing; about 10 min per branch",
+        include_str!("../../scenes/sweep.toml"),
+    ),
+    (
+        "box-demo",
+        "2000 paper particles poured into a periodic box and sheared by a moving floor (0.5 s); about 25 s",
+        include_str!("../../scenes/box-demo.toml"),
+    ),
+];
 
 /// The default scene of `sim --out run.mcap`.
-pub const DEFAULT_SCENE: &str = "box-demo";
+pub const DEFAULT_SCENE: &str = "demo";
 
 /// The embedded scene `name`.
 pub fn embedded(name: &str) -> Option<&'static str> {
@@ -44,33 +62,17 @@ pub struct Built {
 pub fn build(spec: &SceneSpec) -> Result<Built, ConfigError> {
     let file = spec.source.as_str();
     let invalid = |message: String| ConfigError::Invalid { file: file.to_owned(), message };
-    let mut rng = Rng::seed_from(match &spec.particles {
-        ParticleSource::Generate(g) => g.seed,
-        ParticleSource::File(_) => 0,
-    });
-    let rows = match &spec.particles {
-        ParticleSource::File(path) => particle_file::read_particle_file(path)?,
-        ParticleSource::Generate(g) => generate::generate(g, file, &mut rng)?,
-    };
     let pbc = PeriodicBox::new(spec.domain_min, spec.domain_max, spec.periodic);
-    let mut particles = Particles::default();
-    for (k, r) in rows.iter().enumerate() {
-        for axis in 0..3 {
-            if spec.periodic[axis] && (r.pos[axis] < spec.domain_min[axis] || r.pos[axis] >= spec.domain_max[axis]) {
-                return Err(invalid(format!(
-                    "particle {} (row {}) lies outside the periodic box along {} ({} not in [{}, {}))",
-                    r.id.unwrap_or(k as u32),
-                    k + 1,
-                    ['x', 'y', 'z'][axis],
-                    r.pos[axis],
-                    spec.domain_min[axis],
-                    spec.domain_max[axis]
-                )));
-            }
+    let (particles, rng, walls, sector) = match &spec.split_bottom {
+        Some(sb) => {
+            let (particles, rng) = split_bottom::populate(sb, spec.density, file)?;
+            (particles, rng, split_bottom::walls(sb, 0.0), split_bottom::sector(sb))
         }
-        let kind = if r.fixed { Kind::Prescribed } else { Kind::Free };
-        particles.push(r.id.unwrap_or(k as u32), r.pos, r.vel, r.omega, r.radius, spec.density, kind);
-    }
+        None => {
+            let (particles, rng) = box_particles(spec, &pbc)?;
+            (particles, rng, spec.walls.iter().map(Wall::from_spec).collect(), None)
+        }
+    };
     let free: Vec<usize> = (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Free).collect();
     let radii: Vec<f64> = free.iter().map(|&i| particles.radius[i]).collect();
     let masses: Vec<f64> = free.iter().map(|&i| particles.mass[i]).collect();
@@ -98,10 +100,69 @@ pub fn build(spec: &SceneSpec) -> Result<Built, ConfigError> {
     }
     let skin = spec.skin.unwrap_or(DEFAULT_SKIN_OVER_RADIUS_MAX * particles.radius_max());
     PairList::check_box(&pbc, particles.radius_max(), skin).map_err(|e| invalid(e.to_string()))?;
-    let walls: Vec<Wall> = spec.walls.iter().map(Wall::from_spec).collect();
+    if let (Some(sec), Some(sb)) = (&sector, &spec.split_bottom) {
+        // A particle must never see a partner both directly and through a face.
+        let reach = 2.0 * particles.radius_max() + skin;
+        let chord = 2.0 * sb.r_inner * (0.5 * sec.theta).sin();
+        if chord <= 2.0 * reach {
+            return Err(ConfigError::Range {
+                file: file.to_owned(),
+                field: "split_bottom.sector_deg".into(),
+                value: sb.sector_deg.to_string(),
+                allowed: format!(
+                    "the sector's chord at r_inner ({chord:.4e} m) must exceed twice the interaction range ({reach:.4e} m); widen the sector"
+                ),
+            });
+        }
+    }
     let mut sim = Simulation::new(particles, Law::from_params(&spec.contact), dt, spec.gravity, walls, pbc, skin);
+    sim.sector = sector;
     sim.rng = rng;
+    if spec.split_bottom.is_some() {
+        sim.phase = "prepare".into();
+    }
     Ok(Built { sim, derived, skin })
+}
+
+/// Particles of a box scene (file or lattice generation), checked against the periodic box.
+fn box_particles(spec: &SceneSpec, pbc: &PeriodicBox) -> Result<(Particles, Rng), ConfigError> {
+    let file = spec.source.as_str();
+    let mut rng = Rng::seed_from(match &spec.particles {
+        ParticleSource::Generate(g) => g.seed,
+        _ => 0,
+    });
+    let rows = match &spec.particles {
+        ParticleSource::File(path) => particle_file::read_particle_file(path)?,
+        ParticleSource::Generate(g) => generate::generate(g, file, &mut rng)?,
+        ParticleSource::Cell => {
+            return Err(ConfigError::Invalid {
+                file: file.to_owned(),
+                message: "no particles: give `particles.file` or `particles.generate`".into(),
+            });
+        }
+    };
+    let mut particles = Particles::default();
+    for (k, r) in rows.iter().enumerate() {
+        for axis in 0..3 {
+            if pbc.periodic[axis] && (r.pos[axis] < spec.domain_min[axis] || r.pos[axis] >= spec.domain_max[axis]) {
+                return Err(ConfigError::Invalid {
+                    file: file.to_owned(),
+                    message: format!(
+                        "particle {} (row {}) lies outside the periodic box along {} ({} not in [{}, {}))",
+                        r.id.unwrap_or(k as u32),
+                        k + 1,
+                        ['x', 'y', 'z'][axis],
+                        r.pos[axis],
+                        spec.domain_min[axis],
+                        spec.domain_max[axis]
+                    ),
+                });
+            }
+        }
+        let kind = if r.fixed { Kind::Prescribed } else { Kind::Free };
+        particles.push(r.id.unwrap_or(k as u32), r.pos, r.vel, r.omega, r.radius, spec.density, kind);
+    }
+    Ok((particles, rng))
 }
 
 /// Position-independent sanity numbers for `sim check`.

@@ -1,0 +1,94 @@
+//! The split-bottom protocol (paper §2.1): prepare the packing without friction and without
+//! rotation until it has settled, then switch friction on and start the rotation, both recorded
+//! as events, and shear. One log holds both phases, or a preparation log ends in a checkpoint
+//! (phase `prepared`) from which any number of shearing branches start (`sim --from`).
+//!
+//! Settled means: kinetic energy (translational + rotational) below `settle_ke_ratio` times the
+//! elastic energy stored in the contacts, checked every 5 ms of simulated time once the highest
+//! particle has had 1.5 times its free-fall time to land; `settle_max` bounds the phase.
+
+use shearcell_proto::v1;
+
+use crate::config::SplitBottomSpec;
+use crate::engine::Simulation;
+use crate::output::Sink;
+use crate::run::{RunEnd, RunError, RunOptions, Runner, Schedule, StageEnd, Until, write_checkpoint, write_event};
+use crate::scene::split_bottom;
+use crate::state::Kind;
+
+/// Phase names as stored in checkpoints.
+pub const PREPARE: &str = "prepare";
+pub const PREPARED: &str = "prepared";
+pub const SHEAR: &str = "shear";
+
+/// Interval of the settling check [s].
+const SETTLE_CHECK_S: f64 = 0.005;
+
+/// Runs (or continues) the protocol; `mu_shear` is switched on when shearing starts.
+pub fn run_split_bottom(
+    sim: &mut Simulation,
+    sink: &mut dyn Sink,
+    schedule: Schedule,
+    opts: &RunOptions,
+    sb: &SplitBottomSpec,
+    mu_shear: f64,
+    prepare_only: bool,
+) -> Result<RunEnd, RunError> {
+    let mut runner = Runner::start(sim, sink, schedule, opts)?;
+    let dt = sim.dt;
+    let steps = |t: f64| (t / dt).round() as u64;
+    if sim.phase == PREPARE {
+        sim.law.tangential.mu = 0.0;
+        split_bottom::set_rotation(&mut sim.walls, 0.0);
+        sim.sync_glued();
+        let p = &sim.particles;
+        let top = (0..p.len()).filter(|&i| p.kind[i] == Kind::Free).map(|i| p.pos[i].z).fold(0.0, f64::max);
+        let g = sim.gravity.length().max(f64::MIN_POSITIVE);
+        let until = Until::Settled {
+            ke_ratio: sb.settle_ke_ratio,
+            min_time: 1.5 * (2.0 * top / g).sqrt(),
+            max_step: sim.phase_start_step + steps(sb.settle_max),
+            check_every: steps(SETTLE_CHECK_S),
+        };
+        let stage_opts = RunOptions { phase: PREPARE.into(), ..opts.clone() };
+        let end = runner.advance(sim, sink, schedule, &stage_opts, until)?;
+        if end.reason != v1::StopReason::EndTime {
+            return runner.finish(sim, sink, schedule, end);
+        }
+        sim.phase = PREPARED.into();
+        sim.phase_start_step = sim.step;
+        let ke = sim.particles.kinetic_translational() + sim.particles.kinetic_rotational();
+        let elastic = sim.elastic_normal() + sim.elastic_tangential();
+        write_event(
+            sim,
+            sink,
+            v1::event::Kind::PreparationFinished(v1::PreparationFinished {
+                kinetic_energy_j: ke,
+                elastic_energy_j: elastic,
+            }),
+        )?;
+        write_checkpoint(sim, sink)?;
+        sink.flush()?;
+        if prepare_only {
+            let detail = format!(
+                "prepared at t = {:.4} s (kinetic/elastic = {:.2e})",
+                sim.time,
+                ke / elastic.max(f64::MIN_POSITIVE)
+            );
+            return runner.finish(sim, sink, schedule, StageEnd { reason: v1::StopReason::EndTime, detail });
+        }
+    }
+    if sim.phase == PREPARED {
+        sim.law.tangential.mu = mu_shear;
+        write_event(sim, sink, v1::event::Kind::FrictionSwitchedOn(v1::FrictionSwitchedOn { mu: mu_shear }))?;
+        split_bottom::set_rotation(&mut sim.walls, sb.omega());
+        sim.sync_glued();
+        write_event(sim, sink, v1::event::Kind::RotationStarted(v1::RotationStarted { omega_rad_per_s: sb.omega() }))?;
+        sim.phase = SHEAR.into();
+        sim.phase_start_step = sim.step;
+    }
+    let until = Until::Step(sim.phase_start_step + steps(sb.shear_time));
+    let stage_opts = RunOptions { phase: SHEAR.into(), ..opts.clone() };
+    let end = runner.advance(sim, sink, schedule, &stage_opts, until)?;
+    runner.finish(sim, sink, schedule, end)
+}
