@@ -2,6 +2,7 @@
 //! used in the split-bottom study of `shared/paper.md`. See ARCHITECTURE.md for the parts.
 
 pub mod boundary;
+pub mod branch;
 pub mod checks;
 pub mod config;
 pub mod contact;

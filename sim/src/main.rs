@@ -7,6 +7,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
+use shearcell_sim::branch;
 use shearcell_sim::config::{SceneSpec, load_scene_file, parse_scene};
 use shearcell_sim::output::{McapSink, Sink};
 use shearcell_sim::protocol::run_split_bottom;
@@ -24,6 +25,8 @@ use shearcell_proto::LONG_VERSION;
 ///   sim --scene my.toml --out my.mcap       run a scene file
 ///   sim check my.toml                       validate a scene and print its derived numbers
 ///   sim presets                             list the embedded scenes
+///   sim --preset sweep --prepare-only --out prepared.mcap
+///   sim --from prepared.mcap --set contact.mu=0.1 --out mu0.1.mcap   branch a shearing run
 #[derive(Debug, Parser)]
 #[command(name = "sim", version = LONG_VERSION, long_version = LONG_VERSION, verbatim_doc_comment)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -40,8 +43,16 @@ struct RunArgs {
     #[arg(long, value_name = "FILE", conflicts_with = "preset")]
     scene: Option<PathBuf>,
     /// Embedded scene to run (see `sim presets`).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", conflicts_with = "from")]
     preset: Option<String>,
+    /// Branch: start from the last checkpoint of this log (its scene, its state), e.g. a
+    /// prepared packing; the new log names its parent.
+    #[arg(long, value_name = "LOG", conflicts_with = "scene")]
+    from: Option<PathBuf>,
+    /// With --from: change a parameter, KEY=VALUE (repeatable). Keys: contact.mu,
+    /// split_bottom.shear_time, split_bottom.rotation_hz, time.end, output.states_every.
+    #[arg(long, value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// Output log (MCAP). Refuses to overwrite an existing file unless --force.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
@@ -138,7 +149,21 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
     if !(args.max_overlap > 0.0 && args.max_overlap.is_finite()) {
         bail!("--max-overlap {} must be a positive fraction", args.max_overlap);
     }
-    let mut spec = load(args.scene.as_ref(), args.preset.as_deref())?;
+    let parent = match &args.from {
+        Some(path) => Some(branch::read_parent(path)?),
+        None => None,
+    };
+    let mut spec = match &parent {
+        Some(p) => branch::parent_spec(p)?,
+        None => load(args.scene.as_ref(), args.preset.as_deref())?,
+    };
+    if !args.set.is_empty() && parent.is_none() {
+        bail!("--set changes parameters of a branch; it needs --from LOG (edit the scene file otherwise)");
+    }
+    let mut changes = Vec::new();
+    for assignment in &args.set {
+        changes.push(branch::apply_set(&mut spec, assignment)?);
+    }
     if let Some(end) = args.end {
         if !(end.is_finite() && end >= 0.0) {
             bail!("--end {end} must be a non-negative time in seconds");
@@ -156,8 +181,23 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
     }
     let built = scene::build(&spec)?;
     let mut sim = built.sim;
+    let mut scene_msg = snapshot::scene_message(&spec, &sim, &built.derived, built.skin);
+    if let Some(p) = &parent {
+        snapshot::restore(&mut sim, &p.checkpoint)
+            .map_err(|e| anyhow::anyhow!("{}: cannot branch: {e}", p.path.display()))?;
+        scene_msg.parent_log = p.path.display().to_string();
+        scene_msg.parent_checkpoint_time_s = p.checkpoint.time_s;
+    }
     let mut sink = McapSink::create(&out)?;
-    sink.begin(&snapshot::scene_message(&spec, &sim, &built.derived, built.skin))?;
+    sink.begin(&scene_msg)?;
+    for (path, old_value, new_value) in changes {
+        let kind = shearcell_proto::v1::event::Kind::ParameterChanged(shearcell_proto::v1::ParameterChanged {
+            path,
+            old_value,
+            new_value,
+        });
+        sink.event(&shearcell_proto::v1::Event { time_s: sim.time, step: sim.step, kind: Some(kind) })?;
+    }
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         // A second signal while the first is being handled exits at once (the log stays

@@ -121,7 +121,19 @@ pub fn scene_message(spec: &SceneSpec, sim: &Simulation, derived: &DerivedNumber
         skin_m: skin,
         parent_log: String::new(),
         parent_checkpoint_time_s: 0.0,
-        split_bottom: None,
+        split_bottom: spec.split_bottom.as_ref().map(|sb| v1::SplitBottom {
+            r_inner_m: sb.r_inner,
+            r_split_m: sb.r_split,
+            r_outer_m: sb.r_outer,
+            sector_deg: sb.sector_deg,
+            rotation_hz: sb.rotation_hz,
+            free_particles: sb.particles as u32,
+            glued_particles: p.kind.iter().filter(|k| matches!(k, Kind::Glued(_))).count() as u32,
+            settle_ke_ratio: sb.settle_ke_ratio,
+            settle_max_s: sb.settle_max,
+            shear_s: sb.shear_time,
+            mu_shear: spec.contact.mu,
+        }),
     }
 }
 

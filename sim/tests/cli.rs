@@ -92,7 +92,7 @@ fn unwritable_output_is_a_clear_error() {
 fn short_default_run_writes_a_log() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.mcap");
-    let o = sim(&["--out", out.to_str().unwrap(), "--end", "0.02", "--quiet"]);
+    let o = sim(&["--preset", "box-demo", "--out", out.to_str().unwrap(), "--end", "0.02", "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
     let mut r = shearcell_proto::LogReader::open(&out).unwrap();
     let mut topics = std::collections::BTreeSet::new();
@@ -101,4 +101,57 @@ fn short_default_run_writes_a_log() {
     }
     assert!(r.summary().complete);
     assert_eq!(topics.len(), 5, "{topics:?}");
+}
+
+fn scene_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/scenes").join(name)
+}
+
+#[test]
+fn prepare_then_branch_with_changed_friction() {
+    let dir = tempfile::tempdir().unwrap();
+    let prepared = dir.path().join("prepared.mcap");
+    let scene = scene_file("tiny-split-bottom.toml");
+    let o =
+        sim(&["--scene", scene.to_str().unwrap(), "--prepare-only", "--out", prepared.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let branch = dir.path().join("mu0.1.mcap");
+    let o = sim(&[
+        "--from",
+        prepared.to_str().unwrap(),
+        "--set",
+        "contact.mu=0.1",
+        "--out",
+        branch.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let mut r = shearcell_proto::LogReader::open(&branch).unwrap();
+    let (mut scene_msg, mut changed, mut friction) = (None, None, None);
+    while let Some(m) = r.next_message().unwrap() {
+        match m.topic {
+            shearcell_proto::Topic::Scene => scene_msg = Some(r.decode::<shearcell_proto::v1::Scene>(&m).unwrap()),
+            shearcell_proto::Topic::Events => match r.decode::<shearcell_proto::v1::Event>(&m).unwrap().kind {
+                Some(shearcell_proto::v1::event::Kind::ParameterChanged(p)) => changed = Some(p),
+                Some(shearcell_proto::v1::event::Kind::FrictionSwitchedOn(f)) => friction = Some(f.mu),
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+    let scene_msg = scene_msg.unwrap();
+    assert_eq!(scene_msg.parent_log, prepared.display().to_string());
+    assert!(scene_msg.parent_checkpoint_time_s > 0.0);
+    let changed = changed.expect("ParameterChanged event");
+    assert_eq!(
+        (changed.path.as_str(), changed.old_value.as_str(), changed.new_value.as_str()),
+        ("contact.mu", "0.5", "0.1")
+    );
+    assert_eq!(friction, Some(0.1));
+}
+
+#[test]
+fn set_without_from_is_refused() {
+    let t = text(&sim(&["--preset", "box-demo", "--set", "contact.mu=0.1", "--out", "/tmp/never.mcap"]));
+    assert!(t.contains("needs --from"), "{t}");
 }

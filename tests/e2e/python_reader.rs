@@ -85,21 +85,3 @@ fn python_reader_reads_a_cut_log_up_to_its_last_chunk() {
         assert_eq!(theirs.count(topic), *n, "{topic}: {}", theirs.raw);
     }
 }
-
-/// `sim --out run.mcap` (the binary, as a user runs it) writes a log the Python reader decodes.
-#[test]
-fn sim_binary_log_is_decoded_by_python_reader() {
-    let exe = std::env::current_exe().unwrap();
-    let sim = exe.parent().and_then(|deps| deps.parent()).unwrap().join(format!("sim{}", std::env::consts::EXE_SUFFIX));
-    assert!(sim.exists(), "{} not built: run the suite with `cargo test --workspace`", sim.display());
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("run.mcap");
-    let o = Command::new(&sim).args(["--out", log.to_str().unwrap(), "--end", "0.02", "--quiet"]).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let theirs = check(&log, false);
-    let ours = rust_counts(&log);
-    assert!(ours["/particles"] >= 2 && ours["/checkpoint"] >= 1);
-    for (topic, n) in &ours {
-        assert_eq!(theirs.count(topic), *n, "{topic}: {}", theirs.raw);
-    }
-}

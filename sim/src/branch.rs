@@ -1,0 +1,118 @@
+//! Branching: a new run from the last checkpoint of a log, optionally with changed parameters
+//! (`sim --from prepared.mcap --set contact.mu=0.5 --out mu0.5.mcap`). The parent's scene is
+//! rebuilt from the TOML stored in its log (so static particle properties match), the state is
+//! restored from its last checkpoint, and each change is recorded as a `ParameterChanged` event.
+
+use std::path::{Path, PathBuf};
+
+use shearcell_proto::{LogReader, ReadError, Topic, v1};
+
+use crate::config::{ConfigError, SceneSpec, parse_scene};
+
+#[derive(Debug, thiserror::Error)]
+pub enum BranchError {
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error("{path}: {message}")]
+    Log { path: PathBuf, message: String },
+    #[error(transparent)]
+    Scene(#[from] ConfigError),
+    #[error("--set {0}")]
+    Set(String),
+}
+
+/// What a branch starts from.
+#[derive(Debug, Clone)]
+pub struct Parent {
+    pub path: PathBuf,
+    pub scene: v1::Scene,
+    pub checkpoint: v1::Checkpoint,
+}
+
+/// Reads the scene and the last checkpoint of `path` (a cut-off log is fine).
+pub fn read_parent(path: &Path) -> Result<Parent, BranchError> {
+    let mut reader = LogReader::open(path)?.with_topics(&[Topic::Scene, Topic::Checkpoint]);
+    let (mut scene, mut checkpoint) = (None, None);
+    while let Some(m) = reader.next_message()? {
+        match m.topic {
+            Topic::Scene => scene = Some(reader.decode::<v1::Scene>(&m)?),
+            Topic::Checkpoint => checkpoint = Some(m),
+            _ => {}
+        }
+    }
+    let log_err = |message: &str| BranchError::Log { path: path.to_owned(), message: message.to_owned() };
+    let scene = scene.ok_or_else(|| log_err("no /scene message: not a shearcell log"))?;
+    let checkpoint = checkpoint.ok_or_else(|| log_err("no checkpoint to branch from"))?;
+    let checkpoint = reader.decode::<v1::Checkpoint>(&checkpoint)?;
+    Ok(Parent { path: path.to_owned(), scene, checkpoint })
+}
+
+/// The parent's scene, parsed again from its stored TOML. Relative particle files resolve
+/// against the folder of the parent's scene file.
+pub fn parent_spec(parent: &Parent) -> Result<SceneSpec, BranchError> {
+    let source = &parent.scene.scene_source;
+    let base = if source.starts_with("preset:") {
+        PathBuf::from(".")
+    } else {
+        Path::new(source).parent().map(Path::to_path_buf).unwrap_or_default()
+    };
+    Ok(parse_scene(&parent.scene.scene_toml, source, &base)?)
+}
+
+/// Keys `--set` understands.
+pub const SETTABLE: [&str; 5] =
+    ["contact.mu", "split_bottom.shear_time", "split_bottom.rotation_hz", "time.end", "output.states_every"];
+
+fn parse_non_negative(key: &str, value: &str) -> Result<f64, BranchError> {
+    let v: f64 = value.parse().map_err(|_| BranchError::Set(format!("{key}={value}: `{value}` is not a number")))?;
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(BranchError::Set(format!("{key}={value}: must be finite and >= 0")));
+    }
+    Ok(v)
+}
+
+/// Applies `KEY=VALUE` to `spec`; returns (key, old, new) for the event.
+pub fn apply_set(spec: &mut SceneSpec, assignment: &str) -> Result<(String, String, String), BranchError> {
+    let (key, value) = assignment.split_once('=').ok_or_else(|| {
+        BranchError::Set(format!("`{assignment}`: expected KEY=VALUE, KEY one of {}", SETTABLE.join(", ")))
+    })?;
+    let (key, value) = (key.trim(), value.trim());
+    let v = parse_non_negative(key, value)?;
+    let no_cell = || BranchError::Set(format!("{key}: the scene has no [split_bottom] cell"));
+    let old = match key {
+        "contact.mu" => std::mem::replace(&mut spec.contact.mu, v),
+        "split_bottom.shear_time" => {
+            let sb = spec.split_bottom.as_mut().ok_or_else(no_cell)?;
+            let old = std::mem::replace(&mut sb.shear_time, v);
+            spec.end_time = sb.settle_max + v;
+            old
+        }
+        "split_bottom.rotation_hz" => {
+            std::mem::replace(&mut spec.split_bottom.as_mut().ok_or_else(no_cell)?.rotation_hz, v)
+        }
+        "time.end" => std::mem::replace(&mut spec.end_time, v),
+        "output.states_every" => std::mem::replace(&mut spec.output.states_every, v),
+        _ => return Err(BranchError::Set(format!("unknown key `{key}`; settable: {}", SETTABLE.join(", ")))),
+    };
+    if key == "contact.mu" && v > 0.0 && spec.contact.kt == 0.0 {
+        return Err(BranchError::Set(format!("{key}={value}: needs contact.kt > 0")));
+    }
+    Ok((key.to_owned(), old.to_string(), v.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_changes_known_keys_and_rejects_others() {
+        let text = crate::scene::embedded("demo").unwrap();
+        let mut spec = parse_scene(text, "demo", Path::new(".")).unwrap();
+        let (k, old, new) = apply_set(&mut spec, "contact.mu=0.2").unwrap();
+        assert_eq!((k.as_str(), old.as_str(), new.as_str()), ("contact.mu", "0.5", "0.2"));
+        assert_eq!(spec.contact.mu, 0.2);
+        assert!(apply_set(&mut spec, "contact.mu=-1").unwrap_err().to_string().contains(">= 0"));
+        assert!(apply_set(&mut spec, "contact.kn=5").unwrap_err().to_string().contains("unknown key `contact.kn`"));
+        assert!(apply_set(&mut spec, "mu").unwrap_err().to_string().contains("KEY=VALUE"));
+    }
+}

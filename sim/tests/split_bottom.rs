@@ -1,0 +1,158 @@
+//! The split-bottom cell and its protocol on a tiny cell: events, phases, containment, glued
+//! kinematics, and shearing as a bit-identical branch of the preparation.
+
+use std::path::Path;
+
+use shearcell_proto::v1;
+use shearcell_sim::config::{SceneSpec, parse_scene};
+use shearcell_sim::output::MemorySink;
+use shearcell_sim::protocol::run_split_bottom;
+use shearcell_sim::run::{RunOptions, Schedule};
+use shearcell_sim::scene::{self, split_bottom};
+use shearcell_sim::state::Kind;
+use shearcell_sim::{Simulation, snapshot};
+
+/// A 60° half-size cell with 300 free particles, short preparation and shearing.
+const TINY: &str = r#"
+version = 1
+name = "tiny"
+[time]
+dt_over_tc = 0.02
+[output]
+states_every = 0.01
+checkpoint_every = 0.05
+diagnostics_every = 0.005
+[material]
+density = 2000.0
+[contact]
+kn = 100.0
+gamma_n = 0.002
+mu = 0.5
+[split_bottom]
+r_inner = 0.00735
+r_split = 0.0425
+r_outer = 0.055
+sector_deg = 60.0
+rotation_hz = 0.25
+particles = 300
+settle_ke_ratio = 1e-2
+settle_max = 0.15
+shear_time = 0.04
+"#;
+
+fn spec() -> SceneSpec {
+    parse_scene(TINY, "tiny.toml", Path::new(".")).unwrap()
+}
+
+fn opts() -> RunOptions {
+    RunOptions { max_overlap_ratio: 0.5, ..Default::default() }
+}
+
+fn run(sim: &mut Simulation, spec: &SceneSpec, prepare_only: bool) -> MemorySink {
+    let mut sink = MemorySink::default();
+    let schedule = Schedule::from_spec(&spec.output, sim.dt);
+    let sb = spec.split_bottom.as_ref().unwrap();
+    let end = run_split_bottom(sim, &mut sink, schedule, &opts(), sb, spec.contact.mu, prepare_only).unwrap();
+    assert_eq!(end.reason, v1::StopReason::EndTime, "{}", end.detail);
+    sink
+}
+
+fn kinds(sink: &MemorySink) -> Vec<&'static str> {
+    sink.events
+        .iter()
+        .filter_map(|e| match e.kind.as_ref()? {
+            v1::event::Kind::RunStarted(_) => Some("started"),
+            v1::event::Kind::PreparationFinished(_) => Some("prepared"),
+            v1::event::Kind::FrictionSwitchedOn(_) => Some("friction"),
+            v1::event::Kind::RotationStarted(_) => Some("rotation"),
+            v1::event::Kind::RunStopped(_) => Some("stopped"),
+            _ => None,
+        })
+        .collect()
+}
+
+fn inside_cell(sim: &Simulation, spec: &SceneSpec) -> bool {
+    let sb = spec.split_bottom.as_ref().unwrap();
+    let theta = sb.sector_deg.to_radians();
+    let p = &sim.particles;
+    (0..p.len()).all(|i| {
+        let x = p.pos[i];
+        let r = x.truncate().length();
+        let phi = x.y.atan2(x.x);
+        r > sb.r_inner && r < sb.r_outer && x.z > 0.0 && (0.0..theta).contains(&phi)
+    })
+}
+
+#[test]
+fn protocol_records_its_events_and_keeps_every_particle_in_the_cell() {
+    let spec = spec();
+    let mut sim = scene::build(&spec).unwrap().sim;
+    let n = sim.particles.len();
+    // Glued particles on the moving bottom and their angles before shearing.
+    let sb = spec.split_bottom.clone().unwrap();
+    let moving: Vec<usize> = (0..n)
+        .filter(|&i| {
+            sim.particles.kind[i] == Kind::Glued(split_bottom::WALL_BOTTOM)
+                && sim.particles.pos[i].truncate().length() > sb.r_split
+        })
+        .collect();
+    assert!(!moving.is_empty());
+    let sink = run(&mut sim, &spec, false);
+    assert_eq!(kinds(&sink), ["started", "prepared", "friction", "rotation", "stopped"]);
+    let friction = sink.events.iter().find_map(|e| match &e.kind {
+        Some(v1::event::Kind::FrictionSwitchedOn(f)) => Some(f.mu),
+        _ => None,
+    });
+    assert_eq!(friction, Some(0.5));
+    let phases: Vec<&str> = sink.checkpoints.iter().map(|c| c.phase.as_str()).collect();
+    assert!(phases.contains(&"prepared") && phases.last() == Some(&"shear"), "{phases:?}");
+    assert_eq!(sim.particles.len(), n);
+    assert!(inside_cell(&sim, &spec), "a particle left the cell");
+    assert_eq!(sim.law.tangential.mu, 0.5);
+    // Glued particles on the moving bottom rotated rigidly with Ω over the shearing time
+    // (their radius is unchanged and they spin at Ω).
+    for &i in &moving {
+        assert!((sim.particles.omega[i].z - sb.omega()).abs() < 1e-12);
+        let r = sim.particles.pos[i].truncate().length();
+        assert!(r > sb.r_split);
+    }
+}
+
+#[test]
+fn shearing_branch_of_the_prepared_log_equals_the_single_run() {
+    let spec = spec();
+    let mut single = scene::build(&spec).unwrap().sim;
+    run(&mut single, &spec, false);
+    let mut prep = scene::build(&spec).unwrap().sim;
+    let prepared = run(&mut prep, &spec, true);
+    assert_eq!(kinds(&prepared), ["started", "prepared", "stopped"]);
+    let ck = prepared.checkpoints.last().unwrap();
+    assert_eq!(ck.phase, "prepared");
+    let mut branch = scene::build(&spec).unwrap().sim;
+    snapshot::restore(&mut branch, ck).unwrap();
+    let sheared = run(&mut branch, &spec, false);
+    assert_eq!(kinds(&sheared), ["started", "friction", "rotation", "stopped"]);
+    assert_eq!(branch.step, single.step);
+    for i in 0..single.particles.len() {
+        assert_eq!(
+            single.particles.pos[i].to_array().map(f64::to_bits),
+            branch.particles.pos[i].to_array().map(f64::to_bits),
+            "particle {i}"
+        );
+    }
+}
+
+#[test]
+fn too_narrow_sector_is_refused_naming_the_field() {
+    let text = TINY.replace("sector_deg = 60.0", "sector_deg = 20.0");
+    let spec = parse_scene(&text, "narrow.toml", Path::new(".")).unwrap();
+    let e = scene::build(&spec).unwrap_err().to_string();
+    assert!(e.contains("narrow.toml") && e.contains("split_bottom.sector_deg") && e.contains("chord"), "{e}");
+}
+
+#[test]
+fn split_bottom_scene_rejects_box_fields() {
+    let text = TINY.replace("[material]", "[domain]\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n[material]");
+    let e = parse_scene(&text, "mixed.toml", Path::new(".")).unwrap_err().to_string();
+    assert!(e.contains("builds its own domain"), "{e}");
+}
