@@ -65,6 +65,7 @@ pub fn run_split_bottom(
             v1::event::Kind::PreparationFinished(v1::PreparationFinished {
                 kinetic_energy_j: ke,
                 elastic_energy_j: elastic,
+                wall_s: runner.wall_seconds(),
             }),
         )?;
         write_checkpoint(sim, sink)?;

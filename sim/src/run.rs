@@ -126,6 +126,11 @@ pub struct Runner {
 }
 
 impl Runner {
+    /// Wall-clock seconds since the run started.
+    pub fn wall_seconds(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
     /// Writes the run-started event and, for a fresh run, the outputs of step 0.
     pub fn start(
         sim: &mut Simulation,
@@ -221,7 +226,11 @@ impl Runner {
         }
         sink.event(&event(
             sim,
-            v1::event::Kind::RunStopped(v1::RunStopped { reason: end.reason as i32, detail: end.detail.clone() }),
+            v1::event::Kind::RunStopped(v1::RunStopped {
+                reason: end.reason as i32,
+                detail: end.detail.clone(),
+                wall_s: self.started.elapsed().as_secs_f64(),
+            }),
         ))?;
         sink.flush()?;
         sink.finish()?;

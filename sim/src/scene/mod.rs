@@ -21,17 +21,17 @@ use crate::walls::Wall;
 pub const EMBEDDED: [(&str, &str, &str); 4] = [
     (
         "demo",
-        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; about 3 min on 2 cores",
+        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; about 2.5 min on 2 cores",
         include_str!("../../scenes/demo.toml"),
     ),
     (
         "paper",
-        "the paper's cell: 90° sector, ~37000 particles, f_o = 0.01 1/s, 50 s of shearing; about 13 h on 2 cores at 4.8e6 particle-steps/s",
+        "the paper's cell: 90° sector, ~37000 particles, f_o = 0.01 1/s, 50 s of shearing; about 14 h on 2 cores (at 4.5e6 particle-steps/s)",
         include_str!("../../scenes/paper.toml"),
     ),
     (
         "sweep",
-        "reduced cell of the friction sweep: half size, 60°, ~2900 particles, f_o = 0.05 1/s, 10 s of shearing; about 10 min per branch",
+        "reduced cell of the friction sweep: half size, 60°, ~2900 particles, f_o = 0.0625 1/s, 8 s of shearing (half a turn); about 11 min per branch, 100 min for one preparation and nine branches",
         include_str!("../../scenes/sweep.toml"),
     ),
     (
