@@ -65,7 +65,10 @@ pub fn contacts_frame(c: &v1::Contacts) -> PolarsResult<DataFrame> {
         ("f_tangential", &c.force_tangential_n),
         ("spring", &c.spring_m),
     ];
+    // A log written without friction carries no springs; they are zero.
+    let zeros = vec![0.0; 3 * n];
     for (name, packed) in &vectors {
+        let packed: &Vec<f64> = if *name == "spring" && packed.is_empty() { &zeros } else { packed };
         check_len(name, packed, n)?;
         cols.extend(split3(name, packed));
     }

@@ -153,6 +153,8 @@ pub fn particle_states(sim: &Simulation) -> v1::ParticleStates {
 pub fn contacts(sim: &Simulation) -> v1::Contacts {
     let p = &sim.particles;
     let mut c = v1::Contacts { time_s: sim.time, step: sim.step, ..Default::default() };
+    // Without friction there are no springs: the field stays empty.
+    let friction = sim.law.has_friction();
     let mut push = |i: usize,
                     partner: u32,
                     kind: v1::PartnerKind,
@@ -171,7 +173,9 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
         pack(&mut c.branch_m, branch);
         pack(&mut c.force_normal_n, fnv);
         pack(&mut c.force_tangential_n, ftv);
-        pack(&mut c.spring_m, spring);
+        if friction {
+            pack(&mut c.spring_m, spring);
+        }
         c.overlap_m.push(overlap);
         c.sliding.push(sliding);
     };

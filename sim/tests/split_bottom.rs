@@ -20,6 +20,7 @@ name = "tiny"
 dt_over_tc = 0.02
 [output]
 states_every = 0.01
+contacts_every = 0.02
 checkpoint_every = 0.05
 diagnostics_every = 0.005
 [material]
@@ -155,4 +156,23 @@ fn split_bottom_scene_rejects_box_fields() {
     let text = TINY.replace("[material]", "[domain]\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n[material]");
     let e = parse_scene(&text, "mixed.toml", Path::new(".")).unwrap_err().to_string();
     assert!(e.contains("builds its own domain"), "{e}");
+}
+
+#[test]
+fn no_springs_are_written_while_frictionless() {
+    let spec = spec();
+    let mut sim = scene::build(&spec).unwrap().sim;
+    let sink = run(&mut sim, &spec, false);
+    let rotation_at = sink
+        .events
+        .iter()
+        .find(|e| matches!(e.kind, Some(v1::event::Kind::RotationStarted(_))))
+        .map(|e| e.step)
+        .unwrap();
+    let (prep, shear): (Vec<_>, Vec<_>) = sink.contacts.iter().partition(|c| c.step < rotation_at);
+    assert!(!prep.is_empty() && !shear.is_empty());
+    assert!(prep.iter().all(|c| c.spring_m.is_empty()));
+    assert!(prep.iter().any(|c| !c.particle_i.is_empty()), "contacts exist while settling");
+    assert!(shear.iter().all(|c| c.spring_m.len() == 3 * c.particle_i.len()));
+    assert!(shear.last().unwrap().spring_m.iter().any(|&x| x != 0.0));
 }
