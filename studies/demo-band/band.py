@@ -28,6 +28,28 @@ def erf_fit(r, w):
     return best[1], best[2]
 
 
+class Cell:
+    """The split-bottom parameters, from the Scene message or (logs written before it carried
+    them) from the scene TOML stored verbatim in the log, with the paper's defaults."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+def cell(scene):
+    if scene.HasField("split_bottom"):
+        return scene.split_bottom
+    import tomllib
+
+    t = tomllib.loads(scene.scene_toml)["split_bottom"]
+    glued = sum(1 for g in scene.particles.glued_to_wall if g)
+    return Cell(
+        r_inner_m=t.get("r_inner", 0.0147), r_split_m=t.get("r_split", 0.085), r_outer_m=t.get("r_outer", 0.11),
+        sector_deg=t.get("sector_deg", 90.0), rotation_hz=t.get("rotation_hz", 0.01),
+        free_particles=t["particles"], glued_particles=glued, mu_shear=tomllib.loads(scene.scene_toml)["contact"]["mu"],
+    )
+
+
 def main():
     path = sys.argv[1]
     window = float(sys.argv[sys.argv.index("--window") + 1]) if "--window" in sys.argv else 0.4
@@ -41,7 +63,7 @@ def main():
                 events.append(d)
             else:
                 snaps.append((d.time_s, np.array(d.position_m).reshape(-1, 3), np.array(d.velocity_m_per_s).reshape(-1, 3)))
-    sb = scene.split_bottom
+    sb = cell(scene)
     omega = 2 * math.pi * sb.rotation_hz
     theta = math.radians(sb.sector_deg)
     free = np.array(scene.particles.glued_to_wall) == 0
@@ -68,9 +90,11 @@ def main():
     for t, p, _ in snaps:
         r = np.hypot(p[:, 0], p[:, 1])
         phi = np.arctan2(p[:, 1], p[:, 0])
-        outside = (r - radius < sb.r_inner_m - 1e-9) | (r + radius > sb.r_outer_m + 1e-9) | (p[:, 2] < 0) | (phi < 0) | (phi >= theta)
+        # A particle has left when its centre is beyond a wall or a face (touching a wall with
+        # some overlap is a contact, not an escape).
+        outside = (r < sb.r_inner_m) | (r > sb.r_outer_m) | (p[:, 2] < 0) | (phi < 0) | (phi >= theta)
         worst = max(worst, int(np.sum(outside & free)))
-    out.append(f"- containment: {len(snaps)} snapshots, largest number of free particles outside the cell in one snapshot: {worst}\n")
+    out.append(f"- containment: {len(snaps)} snapshots, largest number of free particles with the centre outside the cell in one snapshot: {worst}\n")
     sel_snaps = [s for s in snaps if s[0] >= t_end - window and s[0] > t_rot]
     rs, ws, zs = [], [], []
     for _, p, v in sel_snaps:
