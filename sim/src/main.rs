@@ -17,6 +17,9 @@ use shearcell_sim::snapshot;
 
 use shearcell_proto::LONG_VERSION;
 
+/// Default blow-up threshold: overlap / smaller radius.
+const DEFAULT_MAX_OVERLAP: f64 = 0.5;
+
 /// shearcell DEM simulator: runs a scene (a TOML file or an embedded preset) and streams an
 /// MCAP log of particle states, contacts, checkpoints and run events.
 ///
@@ -27,6 +30,7 @@ use shearcell_proto::LONG_VERSION;
 ///   sim presets                             list the embedded scenes
 ///   sim --preset sweep --prepare-only --out prepared.mcap
 ///   sim --from prepared.mcap --set contact.mu=0.1 --out mu0.1.mcap   branch a shearing run
+///   sim resume killed.mcap --out continued.mcap                     continue a run
 #[derive(Debug, Parser)]
 #[command(name = "sim", version = LONG_VERSION, long_version = LONG_VERSION, verbatim_doc_comment)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -73,7 +77,7 @@ struct RunArgs {
     #[arg(long)]
     quiet: bool,
     /// Stop as blown up when an overlap exceeds this fraction of the smaller radius.
-    #[arg(long, value_name = "FRACTION", default_value_t = 0.5)]
+    #[arg(long, value_name = "FRACTION", default_value_t = DEFAULT_MAX_OVERLAP)]
     max_overlap: f64,
 }
 
@@ -91,6 +95,24 @@ enum Command {
     },
     /// List the embedded scenes.
     Presets,
+    /// Continue a killed, stopped or finished run from the last checkpoint of its log into a
+    /// new log that names it as parent; the trajectory is bit-identical to an uninterrupted run.
+    Resume {
+        /// The log to continue (a log cut off by a crash is fine).
+        log: PathBuf,
+        /// The new log.
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        /// Overwrite the output file if it exists.
+        #[arg(long)]
+        force: bool,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+    },
 }
 
 fn load(scene: Option<&PathBuf>, preset: Option<&str>) -> anyhow::Result<SceneSpec> {
@@ -135,6 +157,19 @@ fn real_main() -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Some(Command::Resume { log, out, force, quiet, threads }) => run_scene(RunArgs {
+            scene: None,
+            preset: None,
+            from: Some(log),
+            set: Vec::new(),
+            out: Some(out),
+            force,
+            end: None,
+            threads,
+            quiet,
+            prepare_only: false,
+            max_overlap: DEFAULT_MAX_OVERLAP,
+        }),
         None => run_scene(cli.run),
     }
 }

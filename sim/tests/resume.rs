@@ -1,0 +1,91 @@
+//! Crash safety: runs killed with SIGKILL at several points are resumed from the last complete
+//! checkpoint of their cut-off log, and end bit for bit where an uninterrupted run ends.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use shearcell_proto::{LogReader, Topic, v1};
+
+fn scene() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/scenes/small-box.toml")
+}
+
+fn sim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sim"))
+}
+
+/// The last checkpoint in a (possibly cut-off) log, if any.
+fn last_checkpoint(log: &Path) -> Option<v1::Checkpoint> {
+    let mut r = LogReader::open(log).ok()?.with_topics(&[Topic::Checkpoint]);
+    let mut last = None;
+    while let Ok(Some(m)) = r.next_message() {
+        last = Some(r.decode::<v1::Checkpoint>(&m).unwrap());
+    }
+    last
+}
+
+fn bits(c: &v1::Checkpoint) -> Vec<u64> {
+    [&c.position_m, &c.velocity_m_per_s, &c.angular_velocity_rad_per_s, &c.force_n, &c.torque_n_m]
+        .iter()
+        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+        .chain([c.time_s.to_bits(), c.step])
+        .collect()
+}
+
+#[test]
+fn sigkill_at_several_points_then_resume_is_bit_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let straight = dir.path().join("straight.mcap");
+    let o = sim()
+        .args(["--scene", scene().to_str().unwrap(), "--out", straight.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reference = last_checkpoint(&straight).unwrap();
+    let mut resumed_from = Vec::new();
+    for (k, delay_ms) in [150u64, 400, 700, 1000].into_iter().enumerate() {
+        let killed = dir.path().join(format!("killed{k}.mcap"));
+        let mut child = sim()
+            .args(["--scene", scene().to_str().unwrap(), "--out", killed.to_str().unwrap(), "--quiet"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        let _ = child.kill(); // SIGKILL on Unix; the run may also have finished already
+        let _ = child.wait();
+        let Some(ck) = last_checkpoint(&killed) else { continue };
+        let resumed = dir.path().join(format!("resumed{k}.mcap"));
+        let o = sim()
+            .args(["resume", killed.to_str().unwrap(), "--out", resumed.to_str().unwrap(), "--quiet"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "resume {k}: {}", String::from_utf8_lossy(&o.stderr));
+        let end = last_checkpoint(&resumed).unwrap();
+        assert_eq!(
+            bits(&end),
+            bits(&reference),
+            "kill after {delay_ms} ms (checkpoint at step {}) did not resume bit for bit",
+            ck.step
+        );
+        resumed_from.push(ck.step);
+    }
+    eprintln!("resumed from checkpoints at steps {resumed_from:?} of {}", reference.step);
+    assert!(resumed_from.len() >= 2, "too few kills left a checkpoint: {resumed_from:?}");
+    assert!(resumed_from.iter().any(|&s| s < reference.step), "no kill happened before the end: {resumed_from:?}");
+}
+
+#[test]
+fn resume_of_a_log_without_checkpoint_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("x.mcap");
+    std::fs::write(&empty, b"\x89MCAP0\r\n").unwrap();
+    let o = sim()
+        .args(["resume", empty.to_str().unwrap(), "--out", dir.path().join("y.mcap").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let t = String::from_utf8_lossy(&o.stderr);
+    assert!(t.contains("x.mcap") && t.contains("no /scene message"), "{t}");
+}
