@@ -176,14 +176,15 @@ impl LogReader {
         if !(op::HEADER..=op::DATA_END).contains(&opcode) && opcode < 0x80 {
             return Err(self.corrupt(record_offset, format!("unknown record opcode {opcode:#04x}")));
         }
-        if len > MAX_RECORD_LEN {
-            return Err(self.corrupt(record_offset, format!("record length {len} bytes is implausible")));
-        }
         if len > remaining - RECORD_HEADER_LEN {
-            // The file ends inside this record: it was cut off while being written.
+            // The file ends inside this record: it was cut off while being written. (A chunk
+            // still open at a crash carries the writer's placeholder length u64::MAX.)
             self.done = true;
             self.summary.truncated_at = Some(record_offset);
             return Ok(());
+        }
+        if len > MAX_RECORD_LEN {
+            return Err(self.corrupt(record_offset, format!("record length {len} bytes is implausible")));
         }
         let mut body = vec![0u8; len as usize];
         let n = self.read_up_to(&mut body)?;

@@ -157,3 +157,23 @@ fn embedded_descriptor_names_every_schema() {
 fn prost_types_free_parse(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
+
+/// Regression: a chunk still open when the writer died starts with the placeholder length
+/// u64::MAX; the reader must take it as the cut-off point, not as corruption.
+#[test]
+fn unfinished_chunk_with_placeholder_length_reads_as_truncated() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.mcap");
+    write_log(&path);
+    let (full, _) = read_all(&path).unwrap();
+    let end_of_data = full.iter().map(|m| m.record_offset + m.record_len).max().unwrap() as usize;
+    let mut bytes = std::fs::read(&path).unwrap()[..end_of_data].to_vec();
+    bytes.push(0x06); // chunk opcode
+    bytes.extend_from_slice(&u64::MAX.to_le_bytes());
+    bytes.extend_from_slice(&[0u8; 300]); // part of the unfinished chunk
+    let cut = dir.path().join("open-chunk.mcap");
+    std::fs::write(&cut, &bytes).unwrap();
+    let (msgs, summary) = read_all(&cut).unwrap();
+    assert_eq!(msgs.len(), full.len());
+    assert_eq!(summary.truncated_at, Some(end_of_data as u64));
+}
