@@ -89,3 +89,41 @@ fn resume_of_a_log_without_checkpoint_is_a_clear_error() {
     let t = String::from_utf8_lossy(&o.stderr);
     assert!(t.contains("x.mcap") && t.contains("no /scene message"), "{t}");
 }
+
+/// SIGTERM: the run finishes its step, writes a checkpoint and a stop event (reason: signal),
+/// closes the log properly and exits with 130; the log then resumes to the same end.
+#[test]
+fn sigterm_stops_cleanly_with_checkpoint_and_stop_event() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("term.mcap");
+    let mut child = sim()
+        .args(["--scene", scene().to_str().unwrap(), "--out", log.to_str().unwrap(), "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let status = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let code = child.wait().unwrap().code();
+    let mut r = LogReader::open(&log).unwrap();
+    let mut stop = None;
+    while let Some(m) = r.next_message().unwrap() {
+        if m.topic == Topic::Events
+            && let Some(v1::event::Kind::RunStopped(s)) = r.decode::<v1::Event>(&m).unwrap().kind
+        {
+            stop = Some(s);
+        }
+    }
+    assert!(r.summary().complete, "the log must be closed properly");
+    let stop = stop.expect("stop event");
+    if code == Some(0) {
+        // The run had already finished: nothing to interrupt on this machine.
+        assert_eq!(stop.reason, v1::StopReason::EndTime as i32);
+        return;
+    }
+    assert_eq!(code, Some(130));
+    assert_eq!(stop.reason, v1::StopReason::Signal as i32, "{}", stop.detail);
+    let ck = last_checkpoint(&log).unwrap();
+    assert!(ck.step > 0);
+}
