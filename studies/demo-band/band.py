@@ -52,7 +52,7 @@ def cell(scene):
 
 def main():
     path = sys.argv[1]
-    window = float(sys.argv[sys.argv.index("--window") + 1]) if "--window" in sys.argv else 0.4
+    window = float(sys.argv[sys.argv.index("--window") + 1]) if "--window" in sys.argv else 0.3
     scene, events, snaps = None, [], []
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -122,6 +122,26 @@ def main():
     out.append("\nBinned omega/Omega (r in mm: value):\n")
     for label, prof in profiles:
         out.append(f"- {label}: " + ", ".join(f"{r*1e3:.1f}: {w:.2f}" for r, w in prof))
+    # Steadiness: the surface band centre in consecutive windows of the same length.
+    out.append("\nSteadiness: surface-layer erf fit in consecutive windows of shearing:\n")
+    out.append("| window [s after rotation start] | R_c [mm] | W [mm] |")
+    out.append("| --- | --- | --- |")
+    t_last = t_end - t_rot
+    for k in (2, 1, 0):
+        a, b = t_last - (k + 1) * window, t_last - k * window
+        if a < 0:
+            continue
+        sel = [x for x in snaps if a + t_rot < x[0] <= b + t_rot]
+        rr, ww = [], []
+        for _, p, v in sel:
+            p, v = p[free], v[free]
+            m = p[:, 2] >= h - 2 * d
+            r = np.hypot(p[m, 0], p[m, 1])
+            rr.append(r)
+            ww.append((p[m, 0] * v[m, 1] - p[m, 1] * v[m, 0]) / r / r / omega)
+        if rr:
+            rc, width = erf_fit(np.concatenate(rr), np.concatenate(ww))
+            out.append(f"| {a:.2f}–{b:.2f} | {rc*1e3:.1f} | {width*1e3:.1f} |")
     print("\n".join(out))
 
 
