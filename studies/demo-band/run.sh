@@ -12,7 +12,7 @@ work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 ./target/release/sim --out "$work/demo.mcap" --quiet "$@"
 name=demo-band${1:+-$(echo "$*" | tr -c 'a-zA-Z0-9.' '_' | sed 's/_*$//')}
 {
-  .venv/bin/python studies/demo-band/band.py "$work/demo.mcap"
+  .venv/bin/python studies/demo-band/band.py "$work/demo.mcap" | sed "s|$work/||"
   echo
   echo "Command: \`studies/demo-band/run.sh $*\` (sim: \`sim --out demo.mcap --quiet $*\`), git $(git rev-parse --short HEAD)."
   echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(date -u +%Y-%m-%d)."
