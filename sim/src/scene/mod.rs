@@ -21,7 +21,7 @@ use crate::walls::Wall;
 pub const EMBEDDED: [(&str, &str, &str); 4] = [
     (
         "demo",
-        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; about 2.5 min on 2 cores",
+        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; 133 s on 2 cores (measured)",
         include_str!("../../scenes/demo.toml"),
     ),
     (
@@ -31,7 +31,7 @@ pub const EMBEDDED: [(&str, &str, &str); 4] = [
     ),
     (
         "sweep",
-        "reduced cell of the friction sweep: half size, 60°, ~2900 particles, f_o = 0.0625 1/s, 8 s of shearing (half a turn); about 11 min per branch, 100 min for one preparation and nine branches",
+        "reduced cell of the friction sweep: half size, 60°, ~2900 particles, f_o = 0.0625 1/s, 8 s of shearing (half a turn); 10.6 min per branch, 96 min for one preparation and nine branches (measured rate)",
         include_str!("../../scenes/sweep.toml"),
     ),
     (
