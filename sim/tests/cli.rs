@@ -45,7 +45,10 @@ fn check_prints_derived_numbers_of_default_scene() {
 #[test]
 fn bad_inputs_are_refused_with_their_stated_message() {
     // (scene, the file the message must name, further fragments)
-    let cases: [(&str, &str, &[&str]); 7] = [
+    let cases: [(&str, &str, &[&str]); 10] = [
+        ("overlapping.toml", "overlapping.toml", &["particles 0 and 1 overlap", "at most 0.5"]),
+        ("behind_wall.toml", "behind_wall.toml", &["particle 1", "behind wall 0"]),
+        ("out_of_box.toml", "out_of_box.toml", &["outside the periodic box along x"]),
         ("unknown_field.toml", "unknown_field.toml", &["unknown field", "dtt"]),
         ("negative_kn.toml", "negative_kn.toml", &["contact.kn", "must be finite and > 0"]),
         ("wrong_type.toml", "wrong_type.toml", &["density", "invalid type"]),

@@ -121,7 +121,50 @@ pub fn build(spec: &SceneSpec) -> Result<Built, ConfigError> {
     if spec.split_bottom.is_some() {
         sim.phase = "prepare".into();
     }
+    check_initial_state(&mut sim, file)?;
     Ok(Built { sim, derived, skin })
+}
+
+/// Largest initial overlap accepted, as a fraction of the smaller radius (the blow-up limit).
+pub const MAX_INITIAL_OVERLAP: f64 = 0.5;
+
+/// Refuses particles whose centre lies behind a wall, and pairs that overlap by more than
+/// `MAX_INITIAL_OVERLAP` of the smaller radius (small overlaps, as in a settled packing, are fine).
+fn check_initial_state(sim: &mut Simulation, file: &str) -> Result<(), ConfigError> {
+    let invalid = |message: String| ConfigError::Invalid { file: file.to_owned(), message };
+    let p = &sim.particles;
+    for (w, wall) in sim.walls.iter().enumerate() {
+        if let crate::walls::Shape::Plane { point0, normal } = wall.shape {
+            for i in 0..p.len() {
+                if p.kind[i] == Kind::Free && (p.pos[i] - point0).dot(normal) <= 0.0 {
+                    return Err(invalid(format!(
+                        "particle {} at {:?} m lies behind wall {w} ({}): its centre must be on the side the normal points to",
+                        p.id[i],
+                        p.pos[i].to_array(),
+                        wall.name
+                    )));
+                }
+            }
+        }
+    }
+    sim.rebuild_pairs();
+    let p = &sim.particles;
+    for k in 0..sim.pairs.len() {
+        let (i, j) = (sim.pairs.i[k] as usize, sim.pairs.j[k] as usize);
+        if sim.pairs.image[k] != 0 {
+            continue;
+        }
+        let d = sim.pbc.min_image(p.pos[i] - p.pos[j]).length();
+        let overlap = p.radius[i] + p.radius[j] - d;
+        let ratio = overlap / p.radius[i].min(p.radius[j]);
+        if ratio > MAX_INITIAL_OVERLAP {
+            return Err(invalid(format!(
+                "particles {} and {} overlap by {overlap:.3e} m ({ratio:.2} of the smaller radius; at most {MAX_INITIAL_OVERLAP} is accepted)",
+                p.id[i], p.id[j]
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Particles of a box scene (file or lattice generation), checked against the periodic box.
