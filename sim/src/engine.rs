@@ -11,6 +11,8 @@
 //! slot, and each particle sums its pairs in a fixed (ascending-partner) order.
 
 use glam::DVec3;
+use std::time::Instant;
+
 use rayon::prelude::*;
 
 use crate::boundary::{PeriodicBox, Sector};
@@ -45,7 +47,22 @@ pub struct Simulation {
     pub phase: String,
     /// Step at which the current phase began.
     pub phase_start_step: u64,
+    /// Wall-clock time spent in each phase of the step (for `sim bench`; not state).
+    pub timers: StepTimers,
     forces_valid: bool,
+}
+
+/// Accumulated wall-clock time per phase of the step [s].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTimers {
+    /// Both half kicks.
+    pub kick: f64,
+    /// Drift, wall motion and periodic wraps.
+    pub drift: f64,
+    /// Rebuild checks and Verlet-list rebuilds.
+    pub neighbor: f64,
+    /// Contact forces, gravity and the per-particle gather.
+    pub forces: f64,
 }
 
 impl Simulation {
@@ -76,6 +93,7 @@ impl Simulation {
             rng: Rng::seed_from(0),
             phase: String::new(),
             phase_start_step: 0,
+            timers: StepTimers::default(),
             forces_valid: false,
         }
     }
@@ -139,14 +157,41 @@ impl Simulation {
     pub fn step(&mut self) {
         self.ensure_forces();
         let h = 0.5 * self.dt;
+        let t0 = Instant::now();
         self.kick(h);
+        let t1 = Instant::now();
         self.drift();
+        let t2 = Instant::now();
         if self.pairs.needs_rebuild(&self.particles, &self.pbc) {
             self.rebuild_pairs();
         }
+        let t3 = Instant::now();
         self.compute_forces();
+        let t4 = Instant::now();
         self.kick(h);
+        let t5 = Instant::now();
+        let secs = |a: Instant, b: Instant| (b - a).as_secs_f64();
+        self.timers.kick += secs(t0, t1) + secs(t4, t5);
+        self.timers.drift += secs(t1, t2);
+        self.timers.neighbor += secs(t2, t3);
+        self.timers.forces += secs(t3, t4);
         self.step += 1;
+    }
+
+    /// Bytes held by the state, the pair list and the wall contacts (capacities).
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let p = &self.particles;
+        let v3 = size_of::<DVec3>();
+        let particles = p.id.capacity() * 4
+            + (p.pos.capacity() + p.vel.capacity() + p.omega.capacity() + p.force.capacity() + p.torque.capacity())
+                * v3
+            + (p.radius.capacity() + p.mass.capacity() + p.inv_mass.capacity() + p.inv_inertia.capacity()) * 8
+            + p.kind.capacity() * size_of::<Kind>();
+        let pairs = self.pairs.memory_bytes();
+        let walls =
+            self.wall_springs.capacity() * size_of::<WallSprings>() + self.wall_out.capacity() * size_of::<WallOut>();
+        particles + pairs + walls
     }
 
     /// v += F/m h, ω += τ/I h for free particles.

@@ -95,6 +95,29 @@ enum Command {
     },
     /// List the embedded scenes.
     Presets,
+    /// Measure speed: run a scene (or continue a log's last checkpoint) for a number of steps
+    /// without output and report particle-steps per second, contacts per second, ns per
+    /// contact, memory per particle, Verlet-list rebuild rate and the split of time.
+    Bench {
+        /// Scene file (TOML).
+        #[arg(long, value_name = "FILE", conflicts_with_all = ["preset", "from"])]
+        scene: Option<PathBuf>,
+        /// Embedded scene.
+        #[arg(long, value_name = "NAME", conflicts_with = "from")]
+        preset: Option<String>,
+        /// Start from the last checkpoint of this log (e.g. a prepared or sheared packing).
+        #[arg(long, value_name = "LOG")]
+        from: Option<PathBuf>,
+        /// Timed steps.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Untimed warm-up steps before them.
+        #[arg(long, default_value_t = 200)]
+        warmup: u64,
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+    },
     /// Continue a killed, stopped or finished run from the last checkpoint of its log into a
     /// new log that names it as parent; the trajectory is bit-identical to an uninterrupted run.
     Resume {
@@ -156,6 +179,9 @@ fn real_main() -> anyhow::Result<ExitCode> {
                 println!("{k:<42} {v}");
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Bench { scene, preset, from, steps, warmup, threads }) => {
+            bench(scene.as_ref(), preset.as_deref(), from.as_ref(), steps, warmup, threads)
         }
         Some(Command::Resume { log, out, force, quiet, threads }) => run_scene(RunArgs {
             scene: None,
@@ -282,4 +308,76 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         shearcell_proto::v1::StopReason::Signal => ExitCode::from(130),
         _ => ExitCode::from(3),
     })
+}
+
+fn bench(
+    scene_path: Option<&PathBuf>,
+    preset: Option<&str>,
+    from: Option<&PathBuf>,
+    steps: u64,
+    warmup: u64,
+    threads: Option<usize>,
+) -> anyhow::Result<ExitCode> {
+    if let Some(t) = threads {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
+    }
+    let parent = from.map(|p| branch::read_parent(p)).transpose()?;
+    let spec = match &parent {
+        Some(p) => branch::parent_spec(p)?,
+        None => load(scene_path, preset)?,
+    };
+    let mut sim = scene::build(&spec)?.sim;
+    if let Some(p) = &parent {
+        snapshot::restore(&mut sim, &p.checkpoint).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
+    }
+    if spec.split_bottom.is_some() && parent.is_none() {
+        eprintln!(
+            "sim bench: note: a fresh split-bottom scene is a falling lattice; bench a prepared log with --from for representative numbers"
+        );
+    }
+    sim.ensure_forces();
+    for _ in 0..warmup {
+        sim.step();
+    }
+    sim.timers = Default::default();
+    let builds0 = sim.pairs.builds;
+    let mut contacts = 0u64;
+    let started = std::time::Instant::now();
+    for _ in 0..steps {
+        sim.step();
+        contacts += sim.contact_count() as u64;
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let t = sim.timers;
+    let stepping = t.kick + t.drift + t.neighbor + t.forces;
+    let n = sim.particles.len() as f64;
+    let pct = |x: f64| 100.0 * x / stepping;
+    println!("scene                      {} ({} particles, dt = {:.3e} s)", spec.name, sim.particles.len(), sim.dt);
+    println!("threads                    {}", rayon::current_num_threads());
+    println!("steps                      {steps} timed after {warmup} warm-up");
+    println!("wall time of the steps [s] {stepping:.3}  (loop incl. contact counting {wall:.3})");
+    println!("particle-steps per second  {:.4e}", n * steps as f64 / stepping);
+    println!(
+        "contacts per step          {:.1} ({:.2} per particle)",
+        contacts as f64 / steps as f64,
+        contacts as f64 / steps as f64 / n
+    );
+    println!("contact evaluations per s  {:.4e}", contacts as f64 / stepping);
+    println!("ns per contact (forces)    {:.1}", 1e9 * t.forces / contacts.max(1) as f64);
+    println!("Verlet pairs               {} ({:.2} per particle)", sim.pairs.len(), sim.pairs.len() as f64 / n);
+    println!(
+        "list rebuilds              {} ({:.1} per 1000 steps)",
+        sim.pairs.builds - builds0,
+        1000.0 * (sim.pairs.builds - builds0) as f64 / steps as f64
+    );
+    println!("memory per particle [B]    {:.0}", sim.memory_bytes() as f64 / n);
+    println!(
+        "time split [%]             forces {:.1}, neighbor {:.1}, integration {:.1} (kick {:.1}, drift {:.1}), output 0 (none in bench)",
+        pct(t.forces),
+        pct(t.neighbor),
+        pct(t.kick + t.drift),
+        pct(t.kick),
+        pct(t.drift)
+    );
+    Ok(ExitCode::SUCCESS)
 }

@@ -76,6 +76,18 @@ impl PairList {
         self.i.len()
     }
 
+    /// Bytes held by the list (capacities).
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.i.capacity() * 4
+            + self.j.capacity() * 4
+            + self.image.capacity()
+            + (self.spring.capacity() + self.ref_pos.capacity()) * size_of::<DVec3>()
+            + self.spin.capacity() * size_of::<SpinSprings>()
+            + self.out.capacity() * size_of::<PairOut>()
+            + (self.offsets.capacity() + self.entries.capacity()) * 4
+    }
+
     pub fn is_empty(&self) -> bool {
         self.i.is_empty()
     }

@@ -158,3 +158,21 @@ fn set_without_from_is_refused() {
     let t = text(&sim(&["--preset", "box-demo", "--set", "contact.mu=0.1", "--out", "/tmp/never.mcap"]));
     assert!(t.contains("needs --from"), "{t}");
 }
+
+#[test]
+fn bench_reports_rates_memory_and_time_split() {
+    let o = sim(&["bench", "--preset", "box-demo", "--steps", "30", "--warmup", "5", "--threads", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    for needle in [
+        "particle-steps per second",
+        "contact evaluations per s",
+        "ns per contact",
+        "memory per particle",
+        "list rebuilds",
+        "time split",
+        "forces",
+    ] {
+        assert!(t.contains(needle), "bench lacks `{needle}`:\n{t}");
+    }
+}
