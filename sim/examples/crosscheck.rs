@@ -26,7 +26,7 @@ fn forces_csv(sim: &Simulation, path: &PathBuf) -> anyhow::Result<()> {
     let mut flag = vec![false; n];
     let mut on_wall = vec![false; n];
     for k in 0..sim.pairs.len() {
-        let o = &sim.pairs.out[k];
+        let o = &sim.pair_view(k);
         if o.touching {
             let mag = (o.f_normal + o.f_tangential).length();
             let (i, j) = (sim.pairs.i[k] as usize, sim.pairs.j[k] as usize);
@@ -86,7 +86,7 @@ fn main() -> anyhow::Result<()> {
             forces_csv(&sim, &out.join(format!("forces-step{dump_step}.csv")))?;
         }
         if sim.step.is_multiple_of(thermo) {
-            let pp = sim.pairs.out.iter().filter(|o| o.touching).count();
+            let pp = sim.pairs.touching_count();
             let z = 2.0 * pp as f64 / sim.particles.len() as f64;
             writeln!(
                 table,

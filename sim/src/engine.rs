@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::{Law, SpinSprings, contact_velocity, pair_geometry, reduced_radius};
-use crate::neighbor::{PairList, PairOut};
+use crate::neighbor::{FLAG_SLIDING, FLAG_TOUCHING, PairList, PairOut};
 use crate::rng::Rng;
 use crate::state::{Kind, Particles};
 use crate::walls::{Motion, Wall, WallOut, WallSprings};
@@ -297,14 +297,28 @@ impl Simulation {
             .zip(pairs.j.par_iter())
             .zip(pairs.image.par_iter())
             .zip(pairs.spring.par_iter_mut())
-            .zip(pairs.out.par_iter_mut());
+            .zip(pairs.flags.par_iter_mut())
+            .zip(pairs.force.par_iter_mut().zip(pairs.torque_i.par_iter_mut().zip(pairs.torque_j.par_iter_mut())));
+        let store = |r: Option<PairResult>, flags: &mut u8, force: &mut DVec3, ti: &mut DVec3, tj: &mut DVec3| match r {
+            None => *flags = 0,
+            Some(r) => {
+                *flags = FLAG_TOUCHING | if r.sliding { FLAG_SLIDING } else { 0 };
+                *force = r.force;
+                *ti = r.torque_i;
+                *tj = r.torque_j;
+            }
+        };
         if law.has_spin_resistance() {
-            zipped.zip(pairs.spin.par_iter_mut()).for_each(|(((((&i, &j), &image), spring), out), spin)| {
-                *out = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, Some(spin), dt);
-            });
+            zipped.zip(pairs.spin.par_iter_mut()).for_each(
+                |((((((&i, &j), &image), spring), flags), (force, (ti, tj))), spin)| {
+                    let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, Some(spin), dt);
+                    store(r, flags, force, ti, tj);
+                },
+            );
         } else {
-            zipped.for_each(|((((&i, &j), &image), spring), out)| {
-                *out = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, None, dt);
+            zipped.for_each(|(((((&i, &j), &image), spring), flags), (force, (ti, tj)))| {
+                let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, None, dt);
+                store(r, flags, force, ti, tj);
             });
         }
         // Phase 2: every particle gathers its pairs in CSR order, then its walls and gravity.
@@ -325,23 +339,23 @@ impl Simulation {
                 let mut f = mass[a] * gravity;
                 let mut t = DVec3::ZERO;
                 for &e in &pairs.entries[pairs.offsets[a] as usize..pairs.offsets[a + 1] as usize] {
-                    let o = &pairs.out[(e >> 1) as usize];
-                    if !o.touching {
+                    let k = (e >> 1) as usize;
+                    if pairs.flags[k] & FLAG_TOUCHING == 0 {
                         continue;
                     }
                     if e & 1 == 0 {
-                        f += o.f_normal + o.f_tangential;
-                        t += o.torque_i;
-                    } else if o.image == 0 {
-                        f -= o.f_normal + o.f_tangential;
-                        t += o.torque_j;
+                        f += pairs.force[k];
+                        t += pairs.torque_i[k];
+                    } else if pairs.image[k] == 0 {
+                        f -= pairs.force[k];
+                        t += pairs.torque_j[k];
                     } else {
                         // The pair was evaluated with this particle's image rotated by image Θ;
                         // bring its force and torque back into the particle's frame.
                         let sec = sector.as_ref().expect("pair image without a sector");
-                        let k = -(o.image as i32);
-                        f -= sec.rotate(o.f_normal + o.f_tangential, k);
-                        t += sec.rotate(o.torque_j, k);
+                        let back = -(pairs.image[k] as i32);
+                        f -= sec.rotate(pairs.force[k], back);
+                        t += sec.rotate(pairs.torque_j[k], back);
                     }
                 }
                 for w in 0..nw {
@@ -380,15 +394,23 @@ impl Simulation {
         self.forces_valid = true;
     }
 
+    /// Pair slot `k` as of the last force evaluation (geometry recomputed; see `PairList::view`).
+    pub fn pair_view(&self, k: usize) -> PairOut {
+        self.pairs.view(k, &self.particles, &self.pbc, self.sector.as_ref())
+    }
+
     /// Number of touching contacts (pairs and walls).
     pub fn contact_count(&self) -> usize {
-        self.pairs.out.iter().filter(|o| o.touching).count() + self.wall_out.iter().filter(|o| o.touching).count()
+        self.pairs.touching_count() + self.wall_out.iter().filter(|o| o.touching).count()
     }
 
     /// Elastic energy stored in the normal springs, ½ k_n δ² [J].
     pub fn elastic_normal(&self) -> f64 {
         let kn = self.law.normal.kn;
-        let pp: f64 = self.pairs.out.iter().filter(|o| o.touching).map(|o| 0.5 * kn * o.overlap * o.overlap).sum();
+        let pp: f64 = (0..self.pairs.len())
+            .filter(|&k| self.pairs.touching(k))
+            .map(|k| 0.5 * kn * self.pair_view(k).overlap.powi(2))
+            .sum();
         let pw: f64 = self.wall_out.iter().filter(|o| o.touching).map(|o| 0.5 * kn * o.overlap * o.overlap).sum();
         pp + pw
     }
@@ -412,9 +434,9 @@ impl Simulation {
     pub fn max_overlap_ratio(&self) -> f64 {
         let p = &self.particles;
         let pp = (0..self.pairs.len())
-            .filter(|&k| self.pairs.out[k].touching)
+            .filter(|&k| self.pairs.touching(k))
             .map(|k| {
-                self.pairs.out[k].overlap / p.radius[self.pairs.i[k] as usize].min(p.radius[self.pairs.j[k] as usize])
+                self.pair_view(k).overlap / p.radius[self.pairs.i[k] as usize].min(p.radius[self.pairs.j[k] as usize])
             })
             .fold(0.0, f64::max);
         let stride = self.wall_stride();
@@ -448,7 +470,7 @@ fn pair_contact(
     spring: &mut DVec3,
     spin: Option<&mut SpinSprings>,
     dt: f64,
-) -> PairOut {
+) -> Option<PairResult> {
     let (x_j, v_j, w_j) = match (image, &frame.sector) {
         (0, _) | (_, None) => (p.pos[j], p.vel[j], p.omega[j]),
         (k, Some(sec)) => {
@@ -462,7 +484,7 @@ fn pair_contact(
         if let Some(s) = spin {
             *s = SpinSprings::default();
         }
-        return PairOut::default();
+        return None;
     };
     let v_ij = contact_velocity(&g, p.vel[i], v_j, p.omega[i], w_j);
     let r = law.evaluate(&g, v_ij, *spring, dt);
@@ -474,15 +496,14 @@ fn pair_contact(
         torque_i += t;
         torque_j -= t;
     }
-    PairOut {
-        touching: true,
-        sliding: r.sliding,
-        overlap: g.overlap,
-        n: g.n,
-        f_normal: r.f_normal,
-        f_tangential: r.f_tangential,
-        torque_i,
-        torque_j,
-        image,
-    }
+    Some(PairResult { force: r.f_normal + r.f_tangential, torque_i, torque_j, sliding: r.sliding })
+}
+
+/// What a touching pair stores for the gather.
+#[derive(Debug, Clone, Copy)]
+struct PairResult {
+    force: DVec3,
+    torque_i: DVec3,
+    torque_j: DVec3,
+    sliding: bool,
 }

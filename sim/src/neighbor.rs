@@ -9,6 +9,7 @@
 //! so the per-particle force sum has a fixed order whatever the thread count.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::SpinSprings;
@@ -28,8 +29,15 @@ pub struct PairList {
     pub spin: Vec<SpinSprings>,
     /// Keep rolling and torsion springs (set from the contact law).
     pub spin_enabled: bool,
-    /// Results of the last force evaluation.
-    pub out: Vec<PairOut>,
+    /// Results of the last force evaluation, one entry per pair slot, as separate arrays so
+    /// that a pair that does not touch costs one byte (`flags`) per step:
+    /// `FLAG_TOUCHING | FLAG_SLIDING`.
+    pub flags: Vec<u8>,
+    /// Total contact force on i [N] (in i's frame), valid when touching.
+    pub force: Vec<DVec3>,
+    /// Torques on i and on j [N m] (j's in i's frame: rotate by −image Θ), valid when touching.
+    pub torque_i: Vec<DVec3>,
+    pub torque_j: Vec<DVec3>,
     /// CSR: entries of particle p are `entries[offsets[p]..offsets[p + 1]]`, each
     /// `pair_index << 1 | role` (role 0: p is i, 1: p is j).
     pub offsets: Vec<u32>,
@@ -42,7 +50,13 @@ pub struct PairList {
     pub builds: u64,
 }
 
-/// What one pair produced in the last force evaluation.
+/// `flags` bit: the pair touched in the last evaluation.
+pub const FLAG_TOUCHING: u8 = 1;
+/// `flags` bit: the contact sat on the Coulomb limit.
+pub const FLAG_SLIDING: u8 = 2;
+
+/// What one pair produced in the last force evaluation, with its geometry recomputed from the
+/// (unchanged) positions: for outputs and diagnostics, not for the step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PairOut {
     pub touching: bool,
@@ -76,6 +90,46 @@ impl PairList {
         self.i.len()
     }
 
+    /// True when pair slot `k` touched in the last evaluation.
+    #[inline]
+    pub fn touching(&self, k: usize) -> bool {
+        self.flags[k] & FLAG_TOUCHING != 0
+    }
+
+    /// Number of touching pairs.
+    pub fn touching_count(&self) -> usize {
+        self.flags.iter().filter(|&&f| f & FLAG_TOUCHING != 0).count()
+    }
+
+    /// Pair slot `k` as of the last evaluation: stored force and torques, normal and overlap
+    /// recomputed from the current positions (unchanged since the evaluation), the force split
+    /// into its normal and tangential parts.
+    pub fn view(&self, k: usize, particles: &Particles, pbc: &PeriodicBox, sector: Option<&Sector>) -> PairOut {
+        if !self.touching(k) {
+            return PairOut { image: self.image[k], ..Default::default() };
+        }
+        let (i, j) = (self.i[k] as usize, self.j[k] as usize);
+        let x_j = match sector {
+            Some(sec) if self.image[k] != 0 => sec.rotate(particles.pos[j], self.image[k] as i32),
+            _ => particles.pos[j],
+        };
+        let r = pbc.min_image(particles.pos[i] - x_j);
+        let d = r.length();
+        let n = r / d;
+        let f_normal = self.force[k].dot(n) * n;
+        PairOut {
+            touching: true,
+            sliding: self.flags[k] & FLAG_SLIDING != 0,
+            overlap: particles.radius[i] + particles.radius[j] - d,
+            n,
+            f_normal,
+            f_tangential: self.force[k] - f_normal,
+            torque_i: self.torque_i[k],
+            torque_j: self.torque_j[k],
+            image: self.image[k],
+        }
+    }
+
     /// Bytes held by the list (capacities).
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
@@ -84,7 +138,8 @@ impl PairList {
             + self.image.capacity()
             + (self.spring.capacity() + self.ref_pos.capacity()) * size_of::<DVec3>()
             + self.spin.capacity() * size_of::<SpinSprings>()
-            + self.out.capacity() * size_of::<PairOut>()
+            + self.flags.capacity()
+            + (self.force.capacity() + self.torque_i.capacity() + self.torque_j.capacity()) * size_of::<DVec3>()
             + (self.offsets.capacity() + self.entries.capacity()) * 4
     }
 
@@ -137,33 +192,48 @@ impl PairList {
             }
         }
         let (cells, grid) = CellGrid::bin(&site_pos, pbc, reach);
-        let mut new_i = Vec::with_capacity(self.i.len().max(4 * n));
-        let mut new_j = Vec::with_capacity(self.i.len().max(4 * n));
-        let mut new_image = Vec::with_capacity(self.i.len().max(4 * n));
-        let mut candidates: Vec<(u32, i8)> = Vec::with_capacity(64);
-        let mut stencil: Vec<usize> = Vec::with_capacity(27);
-        for a in 0..n {
+        // Each particle's partners in parallel (blocks of particles, results in particle order,
+        // so the list is the same for any thread count), then concatenated.
+        let skin = self.skin;
+        let partners = |a: usize, stencil: &mut Vec<usize>, out: &mut Vec<(u32, u32, i8)>| {
             let pa = particles.pos[a];
             let ra = particles.radius[a];
             let free_a = particles.kind[a] == Kind::Free;
-            candidates.clear();
-            grid.stencil(grid.cell_of(pa), &mut stencil);
-            for &c in &stencil {
+            let first = out.len();
+            grid.stencil(grid.cell_of(pa), stencil);
+            for &c in stencil.iter() {
                 for &q in &cells.members[cells.start[c]..cells.start[c + 1]] {
                     let q = q as usize;
                     let b = site_owner[q] as usize;
                     if b <= a || (!free_a && particles.kind[b] != Kind::Free) {
                         continue;
                     }
-                    let cut = ra + particles.radius[b] + self.skin;
+                    let cut = ra + particles.radius[b] + skin;
                     if pbc.min_image(pa - site_pos[q]).length_squared() < cut * cut {
-                        candidates.push((b as u32, site_image[q]));
+                        out.push((a as u32, b as u32, site_image[q]));
                     }
                 }
             }
-            candidates.sort_unstable();
-            for &(b, image) in &candidates {
-                new_i.push(a as u32);
+            out[first..].sort_unstable();
+        };
+        const BLOCK: usize = 512;
+        let blocks: Vec<Vec<(u32, u32, i8)>> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|blk| {
+                let mut stencil = Vec::with_capacity(27);
+                let mut out = Vec::with_capacity(8 * BLOCK);
+                for a in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
+                    partners(a, &mut stencil, &mut out);
+                }
+                out
+            })
+            .collect();
+        let total: usize = blocks.iter().map(Vec::len).sum();
+        let (mut new_i, mut new_j, mut new_image) =
+            (Vec::with_capacity(total), Vec::with_capacity(total), Vec::with_capacity(total));
+        for block in &blocks {
+            for &(a, b, image) in block {
+                new_i.push(a);
                 new_j.push(b);
                 new_image.push(image);
             }
@@ -190,7 +260,11 @@ impl PairList {
         self.image = new_image;
         self.spring = new_spring;
         self.spin = new_spin;
-        self.out = vec![PairOut::default(); self.i.len()];
+        let m = self.i.len();
+        self.flags = vec![0; m];
+        self.force = vec![DVec3::ZERO; m];
+        self.torque_i = vec![DVec3::ZERO; m];
+        self.torque_j = vec![DVec3::ZERO; m];
         self.build_csr(n);
         self.ref_pos.clone_from(&particles.pos);
         self.builds += 1;

@@ -181,7 +181,7 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
     };
     let pairs = &sim.pairs;
     for k in 0..pairs.len() {
-        let o = &pairs.out[k];
+        let o = &sim.pair_view(k);
         if !o.touching {
             continue;
         }

@@ -116,8 +116,11 @@ fn pair_straddling_a_face_feels_the_same_force_as_inside() {
         face.step();
         inside.step();
     }
-    assert!(face.pairs.out.iter().any(|o| o.touching && o.image != 0), "the face pair must interact through an image");
-    assert!(inside.pairs.out.iter().all(|o| o.image == 0));
+    assert!(
+        (0..face.pairs.len()).any(|k| face.pairs.touching(k) && face.pairs.image[k] != 0),
+        "the face pair must interact through an image"
+    );
+    assert!(inside.pairs.image.iter().all(|&s| s == 0));
     let sec = Sector::new(THETA / 2.0);
     // Particle 1 sits behind φ = 0 in `face`, so it was wrapped to φ ≈ Θ; compare each particle
     // in its own frame: rotate `face`'s vectors by +Θ/2 (−Θ/2 for the wrapped particle).
