@@ -246,5 +246,38 @@ pub fn describe(spec: &SceneSpec, b: &Built) -> Vec<(String, String)> {
     ));
     let g: DVec3 = spec.gravity;
     out.push(("gravity [m/s^2]".into(), format!("({}, {}, {})", g.x, g.y, g.z)));
+    if let Some(sb) = &spec.split_bottom {
+        let glued = b.sim.particles.kind.iter().filter(|k| matches!(k, Kind::Glued(_))).count();
+        let h = split_bottom::fill_height(sb);
+        out.push((
+            "split-bottom cell [m]".into(),
+            format!("R_i {}, R_s {}, R_o {}, sector {}°", sb.r_inner, sb.r_split, sb.r_outer, sb.sector_deg),
+        ));
+        out.push(("estimated fill height H [m]".into(), format!("{h:.4} (H/R_s = {:.2})", h / sb.r_split)));
+        out.push((
+            "glued particles".into(),
+            format!("{glued} ({:.1} % of all)", 100.0 * glued as f64 / b.sim.particles.len() as f64),
+        ));
+        out.push((
+            "rotation".into(),
+            format!(
+                "f_o = {} 1/s, Omega = {:.4} rad/s, rim speed at R_s {:.4} m/s",
+                sb.rotation_hz,
+                sb.omega(),
+                sb.omega() * sb.r_split
+            ),
+        ));
+        out.push((
+            "protocol".into(),
+            format!(
+                "settle (mu = 0) until KE < {:e} x elastic (at most {} s), then mu = {} and {} s of shearing ({} steps)",
+                sb.settle_ke_ratio,
+                sb.settle_max,
+                spec.contact.mu,
+                sb.shear_time,
+                (sb.shear_time / b.sim.dt).round() as u64
+            ),
+        ));
+    }
     out
 }
