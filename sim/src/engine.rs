@@ -16,8 +16,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::boundary::{PeriodicBox, Sector};
-use crate::contact::{Law, SpinSprings, contact_velocity, pair_geometry, reduced_radius};
-use crate::neighbor::{FLAG_SLIDING, FLAG_TOUCHING, PairList, PairOut};
+use crate::contact::{Law, SpinSprings, contact_velocity, energy, pair_geometry, reduced_radius};
+use crate::neighbor::{FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, PairList, PairOut};
 use crate::rng::Rng;
 use crate::state::{Kind, Particles};
 use crate::walls::{Motion, Wall, WallOut, WallSprings};
@@ -38,6 +38,11 @@ pub struct Simulation {
     /// Springs of particle p on wall w at `p * wall_stride + w`.
     pub wall_springs: Vec<WallSprings>,
     pub wall_out: Vec<WallOut>,
+    /// Energy audit of the last step per particle, summed over its walls [J]: dissipated, and
+    /// work done by the walls.
+    pub wall_energy: Vec<[f64; 2]>,
+    /// Running energy audit (checkpointed).
+    pub audit: EnergyAudit,
     pub pbc: PeriodicBox,
     /// Angular-periodic sector about z (split-bottom cells), `None` for boxes and full rings.
     pub sector: Option<Sector>,
@@ -50,6 +55,56 @@ pub struct Simulation {
     /// Wall-clock time spent in each phase of the step (for `sim bench`; not state).
     pub timers: StepTimers,
     forces_valid: bool,
+}
+
+/// Energy bookkeeping since the audit started [J]: the work of gravity and of the prescribed
+/// motions (walls, glued and fixed particles) against the change of kinetic and elastic energy
+/// plus what the contacts dissipated. The residual is the time-integration error.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyAudit {
+    /// Kinetic plus elastic energy when the audit started.
+    pub initial_energy: f64,
+    pub work_gravity: f64,
+    pub work_walls: f64,
+    pub dissipated: f64,
+    /// False until `start_audit` (or a restored checkpoint) set `initial_energy`.
+    pub started: bool,
+}
+
+/// Work of gravity on the free particles over a drift of `dt` with their current velocities,
+/// Σ m g·v dt (exactly −ΔPE of that drift), summed deterministically.
+fn gravity_work(p: &Particles, g: DVec3, dt: f64) -> f64 {
+    const BLOCK: usize = 4096;
+    let n = p.len();
+    let partial: Vec<f64> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|c| {
+            (c * BLOCK..((c + 1) * BLOCK).min(n))
+                .filter(|&i| p.inv_mass[i] != 0.0)
+                .map(|i| p.mass[i] * g.dot(p.vel[i]) * dt)
+                .sum::<f64>()
+        })
+        .collect();
+    partial.iter().sum()
+}
+
+/// Dissipation and prescribed work of the pairs that touched or opened in the last step,
+/// summed deterministically.
+fn pair_energy_sums(flags: &[u8], energy: &[[f64; 2]]) -> (f64, f64) {
+    const BLOCK: usize = 4096;
+    let partial: Vec<(f64, f64)> = flags
+        .par_chunks(BLOCK)
+        .zip(energy.par_chunks(BLOCK))
+        .map(|(f, e)| f.iter().zip(e).filter(|(f, _)| **f != 0).fold((0.0, 0.0), |(d, w), (_, e)| (d + e[0], w + e[1])))
+        .collect();
+    partial.iter().fold((0.0, 0.0), |(d, w), p| (d + p.0, w + p.1))
+}
+
+/// Deterministic sum for any thread count: fixed blocks summed in parallel, then in order.
+fn block_sum<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
+    const BLOCK: usize = 4096;
+    let partial: Vec<f64> = items.par_chunks(BLOCK).map(|c| c.iter().map(&f).sum::<f64>()).collect();
+    partial.iter().sum()
 }
 
 /// Accumulated wall-clock time per phase of the step [s].
@@ -87,6 +142,8 @@ impl Simulation {
             walls,
             wall_springs: vec![WallSprings::default(); n * stride],
             wall_out: vec![WallOut::default(); n * stride],
+            wall_energy: vec![[0.0; 2]; n],
+            audit: EnergyAudit::default(),
             pbc,
             sector: None,
             pairs: PairList::new(skin, law.has_spin_resistance()),
@@ -224,6 +281,7 @@ impl Simulation {
                 Motion::Translate { .. } => (1.0, 0.0),
             })
             .collect();
+        self.audit.work_gravity += gravity_work(&self.particles, self.gravity, dt);
         let p = &mut self.particles;
         p.pos.par_iter_mut().zip(p.vel.par_iter_mut()).zip(p.omega.par_iter_mut()).zip(p.kind.par_iter()).for_each(
             |(((x, v), w), kind)| match kind {
@@ -297,28 +355,34 @@ impl Simulation {
             .zip(pairs.j.par_iter())
             .zip(pairs.image.par_iter())
             .zip(pairs.spring.par_iter_mut())
-            .zip(pairs.flags.par_iter_mut())
+            .zip(pairs.flags.par_iter_mut().zip(pairs.energy.par_iter_mut()))
             .zip(pairs.force.par_iter_mut().zip(pairs.torque_i.par_iter_mut().zip(pairs.torque_j.par_iter_mut())));
-        let store = |r: Option<PairResult>, flags: &mut u8, force: &mut DVec3, ti: &mut DVec3, tj: &mut DVec3| match r {
-            None => *flags = 0,
-            Some(r) => {
-                *flags = FLAG_TOUCHING | if r.sliding { FLAG_SLIDING } else { 0 };
-                *force = r.force;
-                *ti = r.torque_i;
-                *tj = r.torque_j;
-            }
-        };
+        let store =
+            |r: PairStep, flags: &mut u8, energy: &mut [f64; 2], force: &mut DVec3, ti: &mut DVec3, tj: &mut DVec3| {
+                match r.result {
+                    None => *flags = if r.dissipated != 0.0 { FLAG_OPENED } else { 0 },
+                    Some(c) => {
+                        *flags = FLAG_TOUCHING | if c.sliding { FLAG_SLIDING } else { 0 };
+                        *force = c.force;
+                        *ti = c.torque_i;
+                        *tj = c.torque_j;
+                    }
+                }
+                if *flags != 0 {
+                    *energy = [r.dissipated, r.work];
+                }
+            };
         if law.has_spin_resistance() {
             zipped.zip(pairs.spin.par_iter_mut()).for_each(
-                |((((((&i, &j), &image), spring), flags), (force, (ti, tj))), spin)| {
+                |((((((&i, &j), &image), spring), (flags, energy)), (force, (ti, tj))), spin)| {
                     let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, Some(spin), dt);
-                    store(r, flags, force, ti, tj);
+                    store(r, flags, energy, force, ti, tj);
                 },
             );
         } else {
-            zipped.for_each(|(((((&i, &j), &image), spring), flags), (force, (ti, tj)))| {
+            zipped.for_each(|(((((&i, &j), &image), spring), (flags, energy)), (force, (ti, tj)))| {
                 let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, None, dt);
-                store(r, flags, force, ti, tj);
+                store(r, flags, energy, force, ti, tj);
             });
         }
         // Phase 2: every particle gathers its pairs in CSR order, then its walls and gravity.
@@ -329,13 +393,15 @@ impl Simulation {
         let pairs = &self.pairs;
         let sector = self.sector;
         let p = &mut self.particles;
-        let (pos, vel, omega, radius, mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass);
+        let (pos, vel, omega, radius, mass, inv_mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass, &p.inv_mass);
         p.force
             .par_iter_mut()
             .zip(p.torque.par_iter_mut())
             .zip(self.wall_springs.par_chunks_mut(stride).zip(self.wall_out.par_chunks_mut(stride)))
+            .zip(self.wall_energy.par_iter_mut())
             .enumerate()
-            .for_each(|(a, ((force, torque), (wsprings, wouts)))| {
+            .for_each(|(a, (((force, torque), (wsprings, wouts)), wenergy))| {
+                let mut audit = [0.0; 2];
                 let mut f = mass[a] * gravity;
                 let mut t = DVec3::ZERO;
                 for &e in &pairs.entries[pairs.offsets[a] as usize..pairs.offsets[a + 1] as usize] {
@@ -362,6 +428,7 @@ impl Simulation {
                     let wall = &walls[w];
                     match wall.geometry(pos[a], radius[a]) {
                         None => {
+                            audit[0] += energy::dropped_spring(&law, wsprings[w].tangential);
                             wsprings[w] = WallSprings::default();
                             wouts[w] = WallOut::default();
                         }
@@ -369,6 +436,8 @@ impl Simulation {
                             let cp = pos[a] - g.lever_i * g.n;
                             let v_ij = contact_velocity(&g, vel[a], wall.velocity_at(cp), omega[a], DVec3::ZERO);
                             let r = law.evaluate(&g, v_ij, wsprings[w].tangential, dt);
+                            audit[0] += energy::dissipated(&law, &g, v_ij, wsprings[w].tangential, &r, dt);
+                            audit[1] += (r.f_normal + r.f_tangential).dot(wall.velocity_at(cp)) * dt;
                             wsprings[w].tangential = r.spring;
                             if law.has_spin_resistance() {
                                 let fn_mag = r.f_normal.dot(g.n);
@@ -390,8 +459,36 @@ impl Simulation {
                 }
                 *force = f;
                 *torque = t;
+                *wenergy = if inv_mass[a] != 0.0 { audit } else { [0.0; 2] };
             });
+        if spring_dt > 0.0 {
+            let (d_pairs, w_pairs) = pair_energy_sums(&self.pairs.flags, &self.pairs.energy);
+            let d_walls = block_sum(&self.wall_energy, |e| e[0]);
+            let w_walls = block_sum(&self.wall_energy, |e| e[1]);
+            self.audit.dissipated += d_pairs + d_walls;
+            self.audit.work_walls += w_pairs + w_walls;
+        }
         self.forces_valid = true;
+    }
+
+    /// Kinetic plus elastic energy now [J] (the audit's energy; rolling and torsion excluded).
+    pub fn mechanical_energy(&self) -> f64 {
+        self.particles.kinetic_translational()
+            + self.particles.kinetic_rotational()
+            + self.elastic_normal()
+            + self.elastic_tangential()
+    }
+
+    /// Starts the energy audit from the current state (forces must be known).
+    pub fn start_audit(&mut self) {
+        self.audit = EnergyAudit { initial_energy: self.mechanical_energy(), started: true, ..Default::default() };
+    }
+
+    /// The audit's residual: (kinetic + elastic now − at the start) + dissipated − work of
+    /// gravity and of the walls [J]; zero up to the time-integration error.
+    pub fn audit_residual(&self) -> f64 {
+        let a = &self.audit;
+        self.mechanical_energy() - a.initial_energy + a.dissipated - a.work_gravity - a.work_walls
     }
 
     /// Pair slot `k` as of the last force evaluation (geometry recomputed; see `PairList::view`).
@@ -470,7 +567,7 @@ fn pair_contact(
     spring: &mut DVec3,
     spin: Option<&mut SpinSprings>,
     dt: f64,
-) -> Option<PairResult> {
+) -> PairStep {
     let (x_j, v_j, w_j) = match (image, &frame.sector) {
         (0, _) | (_, None) => (p.pos[j], p.vel[j], p.omega[j]),
         (k, Some(sec)) => {
@@ -480,14 +577,26 @@ fn pair_contact(
     };
     let r_ij = frame.pbc.min_image(p.pos[i] - x_j);
     let Some(g) = pair_geometry(r_ij, p.radius[i], p.radius[j]) else {
+        let dissipated = if *spring == DVec3::ZERO { 0.0 } else { energy::dropped_spring(law, *spring) };
         *spring = DVec3::ZERO;
         if let Some(s) = spin {
             *s = SpinSprings::default();
         }
-        return None;
+        return PairStep { result: None, dissipated, work: 0.0 };
     };
     let v_ij = contact_velocity(&g, p.vel[i], v_j, p.omega[i], w_j);
     let r = law.evaluate(&g, v_ij, *spring, dt);
+    let dissipated = energy::dissipated(law, &g, v_ij, *spring, &r, dt);
+    // Work done on the pair by a prescribed partner: the force times the velocity of that
+    // partner's material at the contact point.
+    let f = r.f_normal + r.f_tangential;
+    let work = if p.inv_mass[j] == 0.0 {
+        f.dot(v_j + g.lever_j * w_j.cross(g.n)) * dt
+    } else if p.inv_mass[i] == 0.0 {
+        -f.dot(p.vel[i] - g.lever_i * p.omega[i].cross(g.n)) * dt
+    } else {
+        0.0
+    };
     *spring = r.spring;
     let (mut torque_i, mut torque_j) = (r.torque_i, r.torque_j);
     if let Some(s) = spin {
@@ -496,7 +605,15 @@ fn pair_contact(
         torque_i += t;
         torque_j -= t;
     }
-    Some(PairResult { force: r.f_normal + r.f_tangential, torque_i, torque_j, sliding: r.sliding })
+    PairStep { result: Some(PairResult { force: f, torque_i, torque_j, sliding: r.sliding }), dissipated, work }
+}
+
+/// A pair's step: its contact (if touching) and its energy audit [J].
+#[derive(Debug, Clone, Copy)]
+struct PairStep {
+    result: Option<PairResult>,
+    dissipated: f64,
+    work: f64,
 }
 
 /// What a touching pair stores for the gather.

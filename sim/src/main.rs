@@ -303,6 +303,16 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         rate,
         if end.detail.is_empty() { String::new() } else { format!(": {}", end.detail) }
     );
+    let a = sim.audit;
+    let flows = a.dissipated + a.work_gravity.abs() + a.work_walls.abs();
+    eprintln!(
+        "sim: energy audit: work of gravity {:.4e} J, of walls {:.4e} J, dissipated {:.4e} J, residual {:.3e} J ({:.2e} of the flows)",
+        a.work_gravity,
+        a.work_walls,
+        a.dissipated,
+        sim.audit_residual(),
+        sim.audit_residual().abs() / flows.max(f64::MIN_POSITIVE)
+    );
     Ok(match end.reason {
         shearcell_proto::v1::StopReason::EndTime => ExitCode::SUCCESS,
         shearcell_proto::v1::StopReason::Signal => ExitCode::from(130),

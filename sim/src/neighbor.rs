@@ -38,6 +38,9 @@ pub struct PairList {
     /// Torques on i and on j [N m] (j's in i's frame: rotate by −image Θ), valid when touching.
     pub torque_i: Vec<DVec3>,
     pub torque_j: Vec<DVec3>,
+    /// Energy audit of the last step per pair slot [J]: dissipated, and work done by a
+    /// prescribed partner (glued or fixed particle); valid when `FLAG_TOUCHING` or `FLAG_OPENED`.
+    pub energy: Vec<[f64; 2]>,
     /// CSR: entries of particle p are `entries[offsets[p]..offsets[p + 1]]`, each
     /// `pair_index << 1 | role` (role 0: p is i, 1: p is j).
     pub offsets: Vec<u32>,
@@ -54,6 +57,8 @@ pub struct PairList {
 pub const FLAG_TOUCHING: u8 = 1;
 /// `flags` bit: the contact sat on the Coulomb limit.
 pub const FLAG_SLIDING: u8 = 2;
+/// `flags` bit: the contact opened in this step and its spring was dropped.
+pub const FLAG_OPENED: u8 = 4;
 
 /// What one pair produced in the last force evaluation, with its geometry recomputed from the
 /// (unchanged) positions: for outputs and diagnostics, not for the step.
@@ -140,6 +145,7 @@ impl PairList {
             + self.spin.capacity() * size_of::<SpinSprings>()
             + self.flags.capacity()
             + (self.force.capacity() + self.torque_i.capacity() + self.torque_j.capacity()) * size_of::<DVec3>()
+            + self.energy.capacity() * 16
             + (self.offsets.capacity() + self.entries.capacity()) * 4
     }
 
@@ -265,6 +271,7 @@ impl PairList {
         self.force = vec![DVec3::ZERO; m];
         self.torque_i = vec![DVec3::ZERO; m];
         self.torque_j = vec![DVec3::ZERO; m];
+        self.energy = vec![[0.0; 2]; m];
         self.build_csr(n);
         self.ref_pos.clone_from(&particles.pos);
         self.builds += 1;

@@ -83,7 +83,10 @@ pub fn diagnostics(sim: &Simulation) -> v1::Diagnostics {
         elastic_tangential_j: sim.elastic_tangential(),
         contacts: sim.contact_count() as u64,
         max_overlap_over_radius: sim.max_overlap_ratio(),
-        ..Default::default()
+        work_gravity_j: sim.audit.work_gravity,
+        work_walls_j: sim.audit.work_walls,
+        dissipated_j: sim.audit.dissipated,
+        residual_j: sim.audit_residual(),
     }
 }
 
@@ -146,6 +149,9 @@ impl Runner {
             }),
         ))?;
         sim.ensure_forces();
+        if !sim.audit.started {
+            sim.start_audit();
+        }
         if sim.step == 0 {
             write_due(sim, sink, schedule, true)?;
         }

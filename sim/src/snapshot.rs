@@ -293,6 +293,10 @@ pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
             .collect(),
         phase: sim.phase.clone(),
         phase_start_step: sim.phase_start_step,
+        audit_initial_energy_j: sim.audit.initial_energy,
+        audit_work_gravity_j: sim.audit.work_gravity,
+        audit_work_walls_j: sim.audit.work_walls,
+        audit_dissipated_j: sim.audit.dissipated,
     }
 }
 
@@ -367,6 +371,13 @@ pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> 
     }
     sim.phase = ck.phase.clone();
     sim.phase_start_step = ck.phase_start_step;
+    sim.audit = crate::engine::EnergyAudit {
+        initial_energy: ck.audit_initial_energy_j,
+        work_gravity: ck.audit_work_gravity_j,
+        work_walls: ck.audit_work_walls_j,
+        dissipated: ck.audit_dissipated_j,
+        started: true,
+    };
     sim.rebuild_pairs();
     sim.pairs.set_springs(&pair_springs);
     // The pair outputs of the last evaluation are not state; recomputing them would advance the
