@@ -35,7 +35,12 @@ fn valid_log(path: &std::path::Path) {
             angular_velocity_rad_per_s: vec![0.0; 150],
         })
         .unwrap();
-        w.write_event(&v1::Event { time_s: s as f64, step: s, kind: Some(v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step: s })) }).unwrap();
+        w.write_event(&v1::Event {
+            time_s: s as f64,
+            step: s,
+            kind: Some(v1::event::Kind::CheckpointWritten(v1::CheckpointWritten { step: s })),
+        })
+        .unwrap();
         w.flush().unwrap();
     }
     w.finish().unwrap();
@@ -56,9 +61,9 @@ fn mutate(rng: &mut Mix, bytes: &[u8]) -> Vec<u8> {
                 let at = rng.below(b.len());
                 b.splice(at..at, run);
             }
-            3 => {
+            3 if b.len() >= 8 => {
                 // Patch a plausible record-length field with an extreme value.
-                let k = rng.below(b.len().saturating_sub(8));
+                let k = rng.below(b.len() - 7);
                 let v = [0u64, 1, u64::MAX, u64::MAX / 2, 1 << 40, rng.next()][rng.below(6)];
                 b[k..k + 8].copy_from_slice(&v.to_le_bytes());
             }
@@ -115,5 +120,8 @@ fn mutated_logs_never_panic_the_reader() {
             }
         }
     }
-    eprintln!("fuzz_reader: {iters} mutated logs in {:.1} s: {ok} read to an end, {err} clear errors, 0 panics", started.elapsed().as_secs_f64());
+    eprintln!(
+        "fuzz_reader: {iters} mutated logs in {:.1} s: {ok} read to an end, {err} clear errors, 0 panics",
+        started.elapsed().as_secs_f64()
+    );
 }

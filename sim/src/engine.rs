@@ -146,7 +146,11 @@ impl Simulation {
             audit: EnergyAudit::default(),
             pbc,
             sector: None,
-            pairs: PairList::new(skin, law.has_spin_resistance()),
+            pairs: PairList::with_springs(
+                skin,
+                law.has_friction() || law.has_spin_resistance(),
+                law.has_spin_resistance(),
+            ),
             rng: Rng::seed_from(0),
             phase: String::new(),
             phase_start_step: 0,
@@ -171,6 +175,13 @@ impl Simulation {
             // them by v_t dt (as LAMMPS does in its setup force call).
             self.evaluate_forces(0.0);
         }
+    }
+
+    /// Sets the friction coefficient μ_p; tangential springs are kept only while it is > 0 (or
+    /// rolling/torsion resistance is on).
+    pub fn set_friction(&mut self, mu: f64) {
+        self.law.tangential.mu = mu;
+        self.pairs.set_springs_enabled(self.law.has_friction() || self.law.has_spin_resistance());
     }
 
     /// Rebuilds the Verlet list (with sector images when the cell has a sector).
@@ -349,41 +360,42 @@ impl Simulation {
         let p = &self.particles;
         // Phase 1: every pair slot computes its own force and updates its own springs.
         let pairs = &mut self.pairs;
-        let zipped = pairs
-            .i
-            .par_iter()
-            .zip(pairs.j.par_iter())
-            .zip(pairs.image.par_iter())
-            .zip(pairs.spring.par_iter_mut())
-            .zip(pairs.flags.par_iter_mut().zip(pairs.energy.par_iter_mut()))
-            .zip(pairs.force.par_iter_mut().zip(pairs.torque_i.par_iter_mut().zip(pairs.torque_j.par_iter_mut())));
-        let store =
-            |r: PairStep, flags: &mut u8, energy: &mut [f64; 2], force: &mut DVec3, ti: &mut DVec3, tj: &mut DVec3| {
-                match r.result {
-                    None => *flags = if r.dissipated != 0.0 { FLAG_OPENED } else { 0 },
-                    Some(c) => {
-                        *flags = FLAG_TOUCHING | if c.sliding { FLAG_SLIDING } else { 0 };
-                        *force = c.force;
-                        *ti = c.torque_i;
-                        *tj = c.torque_j;
-                    }
-                }
-                if *flags != 0 {
-                    *energy = [r.dissipated, r.work];
-                }
-            };
-        if law.has_spin_resistance() {
-            zipped.zip(pairs.spin.par_iter_mut()).for_each(
-                |((((((&i, &j), &image), spring), (flags, energy)), (force, (ti, tj))), spin)| {
-                    let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, Some(spin), dt);
-                    store(r, flags, energy, force, ti, tj);
-                },
-            );
+        if !pairs.springs_enabled {
+            // No friction and no spin resistance: no springs to read or write.
+            pairs
+                .i
+                .par_iter()
+                .zip(pairs.j.par_iter())
+                .zip(pairs.image.par_iter())
+                .zip(pairs.flags.par_iter_mut().zip(pairs.energy.par_iter_mut()))
+                .zip(pairs.force.par_iter_mut().zip(pairs.torque_i.par_iter_mut().zip(pairs.torque_j.par_iter_mut())))
+                .for_each(|((((&i, &j), &image), (flags, energy)), (force, (ti, tj)))| {
+                    let mut none = DVec3::ZERO;
+                    let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), &mut none, None, dt);
+                    store_pair(r, flags, energy, force, ti, tj);
+                });
         } else {
-            zipped.for_each(|(((((&i, &j), &image), spring), (flags, energy)), (force, (ti, tj)))| {
-                let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, None, dt);
-                store(r, flags, energy, force, ti, tj);
-            });
+            let zipped = pairs
+                .i
+                .par_iter()
+                .zip(pairs.j.par_iter())
+                .zip(pairs.image.par_iter())
+                .zip(pairs.spring.par_iter_mut())
+                .zip(pairs.flags.par_iter_mut().zip(pairs.energy.par_iter_mut()))
+                .zip(pairs.force.par_iter_mut().zip(pairs.torque_i.par_iter_mut().zip(pairs.torque_j.par_iter_mut())));
+            if law.has_spin_resistance() {
+                zipped.zip(pairs.spin.par_iter_mut()).for_each(
+                    |((((((&i, &j), &image), spring), (flags, energy)), (force, (ti, tj))), spin)| {
+                        let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, Some(spin), dt);
+                        store_pair(r, flags, energy, force, ti, tj);
+                    },
+                );
+            } else {
+                zipped.for_each(|(((((&i, &j), &image), spring), (flags, energy)), (force, (ti, tj)))| {
+                    let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, None, dt);
+                    store_pair(r, flags, energy, force, ti, tj);
+                });
+            }
         }
         // Phase 2: every particle gathers its pairs in CSR order, then its walls and gravity.
         let stride = self.walls.len().max(1);
@@ -606,6 +618,23 @@ fn pair_contact(
         torque_j -= t;
     }
     PairStep { result: Some(PairResult { force: f, torque_i, torque_j, sliding: r.sliding }), dissipated, work }
+}
+
+/// Stores a pair's step into its slot (only the flags when it does not touch).
+#[inline]
+fn store_pair(r: PairStep, flags: &mut u8, energy: &mut [f64; 2], force: &mut DVec3, ti: &mut DVec3, tj: &mut DVec3) {
+    match r.result {
+        None => *flags = if r.dissipated != 0.0 { FLAG_OPENED } else { 0 },
+        Some(c) => {
+            *flags = FLAG_TOUCHING | if c.sliding { FLAG_SLIDING } else { 0 };
+            *force = c.force;
+            *ti = c.torque_i;
+            *tj = c.torque_j;
+        }
+    }
+    if *flags != 0 {
+        *energy = [r.dissipated, r.work];
+    }
 }
 
 /// A pair's step: its contact (if touching) and its energy audit [J].

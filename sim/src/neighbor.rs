@@ -29,6 +29,8 @@ pub struct PairList {
     pub spin: Vec<SpinSprings>,
     /// Keep rolling and torsion springs (set from the contact law).
     pub spin_enabled: bool,
+    /// Keep tangential springs (off without friction and spin resistance: `spring` is empty).
+    pub springs_enabled: bool,
     /// Results of the last force evaluation, one entry per pair slot, as separate arrays so
     /// that a pair that does not touch costs one byte (`flags`) per step:
     /// `FLAG_TOUCHING | FLAG_SLIDING`.
@@ -93,6 +95,22 @@ impl PairList {
 
     pub fn len(&self) -> usize {
         self.i.len()
+    }
+
+    /// An empty list that keeps tangential springs when `springs` and spin springs when `spin`.
+    pub fn with_springs(skin: f64, springs: bool, spin: bool) -> Self {
+        Self { skin, spin_enabled: spin, springs_enabled: springs, ..Default::default() }
+    }
+
+    /// Keeps (zero-initialised) or drops the tangential springs, e.g. when friction is switched
+    /// on or off; the springs of an existing list are kept when they are already there.
+    pub fn set_springs_enabled(&mut self, on: bool) {
+        self.springs_enabled = on;
+        if !on {
+            self.spring = Vec::new();
+        } else if self.spring.len() != self.i.len() {
+            self.spring = vec![DVec3::ZERO; self.i.len()];
+        }
     }
 
     /// True when pair slot `k` touched in the last evaluation.
@@ -245,7 +263,8 @@ impl PairList {
             }
         }
         // Carry springs: both lists are sorted by (i, j).
-        let mut new_spring = vec![DVec3::ZERO; new_i.len()];
+        let mut new_spring = vec![DVec3::ZERO; if self.springs_enabled { new_i.len() } else { 0 }];
+        let carry_spring = self.springs_enabled && self.spring.len() == self.i.len();
         let mut new_spin = vec![SpinSprings::default(); if self.spin_enabled { new_i.len() } else { 0 }];
         let carry_spin = self.spin_enabled && self.spin.len() == self.i.len();
         let mut k_old = 0;
@@ -255,7 +274,9 @@ impl PairList {
                 k_old += 1;
             }
             if k_old < self.i.len() && (self.i[k_old], self.j[k_old]) == key {
-                new_spring[k] = self.spring[k_old];
+                if carry_spring {
+                    new_spring[k] = self.spring[k_old];
+                }
                 if carry_spin {
                     new_spin[k] = self.spin[k_old];
                 }
@@ -287,7 +308,9 @@ impl PairList {
                 s += 1;
             }
             if s < sorted.len() && (sorted[s].0, sorted[s].1) == key {
-                self.spring[k] = sorted[s].2;
+                if self.springs_enabled {
+                    self.spring[k] = sorted[s].2;
+                }
                 if self.spin_enabled {
                     self.spin[k] = sorted[s].3;
                 }
@@ -303,7 +326,9 @@ impl PairList {
             let pair = (e >> 1) as usize;
             if e & 1 == 0 {
                 self.image[pair] -= k as i8;
-                self.spring[pair] = sector.rotate(self.spring[pair], -k);
+                if self.springs_enabled {
+                    self.spring[pair] = sector.rotate(self.spring[pair], -k);
+                }
                 if self.spin_enabled {
                     let s = &mut self.spin[pair];
                     s.rolling = sector.rotate(s.rolling, -k);
@@ -375,11 +400,24 @@ impl CellGrid {
         for k in 0..3 {
             let (o, l) =
                 if pbc.periodic[k] { (pbc.min[k], pbc.len[k]) } else { (lo[k], (hi[k] - lo[k]).max(min_cell)) };
-            // Cap the number of cells so a stray particle far away cannot allocate a huge grid.
             let d = ((l / min_cell).floor() as usize).clamp(1, 1 << 10);
             origin[k] = o;
-            size[k] = l / d as f64;
+            size[k] = l;
             dims[k] = d;
+        }
+        // Cap the total number of cells near the number of sites, so that a stray particle far
+        // away cannot allocate a huge, empty grid (non-periodic axes coarsen first; cells only
+        // grow, so the search stays complete).
+        let max_cells = 8 * positions.len() + 4096;
+        while dims[0] * dims[1] * dims[2] > max_cells {
+            let k = (0..3)
+                .filter(|&k| dims[k] > 1)
+                .max_by_key(|&k| (!pbc.periodic[k], dims[k]))
+                .expect("some axis has > 1 cell");
+            dims[k] = dims[k].div_ceil(2);
+        }
+        for k in 0..3 {
+            size[k] /= dims[k] as f64;
         }
         let grid = CellGrid { origin, size, dims, periodic: pbc.periodic };
         let ncell = dims[0] * dims[1] * dims[2];
@@ -459,6 +497,29 @@ mod tests {
         p
     }
 
+    /// Regression: one particle far away must not make the grid (and its memory) explode; the
+    /// list is still complete.
+    #[test]
+    fn stray_particle_far_away_keeps_the_grid_small_and_the_list_complete() {
+        let mut particles = random_particles(200, 1.0, 4);
+        particles.pos[7] = DVec3::new(500.0, -300.0, 900.0);
+        let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [false; 3]);
+        let mut list = PairList::new(0.01, false);
+        list.rebuild(&particles, &pbc, None);
+        let (cells, _) = CellGrid::bin(&particles.pos, &pbc, 2.0 * particles.radius_max() + 0.01);
+        assert!(cells.start.len() <= 8 * 200 + 4096 + 1, "{} cells", cells.start.len());
+        let mut brute = 0;
+        for a in 0..particles.len() {
+            for b in a + 1..particles.len() {
+                let cut = particles.radius[a] + particles.radius[b] + 0.01;
+                if (particles.pos[a] - particles.pos[b]).length_squared() < cut * cut {
+                    brute += 1;
+                }
+            }
+        }
+        assert_eq!(list.len(), brute);
+    }
+
     /// The cell list finds exactly the pairs a brute-force search finds, for polydisperse
     /// radii (1:5) in a periodic box.
     #[test]
@@ -488,7 +549,9 @@ mod tests {
         let particles = random_particles(300, l, 5);
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [false; 3]);
         let mut list = PairList::new(0.02, false);
+        list.set_springs_enabled(true);
         list.rebuild(&particles, &pbc, None);
+        assert_eq!(list.spring.len(), list.len());
         for (k, s) in list.spring.iter_mut().enumerate() {
             *s = DVec3::splat(k as f64);
         }

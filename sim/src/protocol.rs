@@ -38,7 +38,7 @@ pub fn run_split_bottom(
     let dt = sim.dt;
     let steps = |t: f64| (t / dt).round() as u64;
     if sim.phase == PREPARE {
-        sim.law.tangential.mu = 0.0;
+        sim.set_friction(0.0);
         split_bottom::set_rotation(&mut sim.walls, 0.0);
         sim.sync_glued();
         let p = &sim.particles;
@@ -80,7 +80,7 @@ pub fn run_split_bottom(
         }
     }
     if sim.phase == PREPARED {
-        sim.law.tangential.mu = mu_shear;
+        sim.set_friction(mu_shear);
         write_event(sim, sink, v1::event::Kind::FrictionSwitchedOn(v1::FrictionSwitchedOn { mu: mu_shear }))?;
         split_bottom::set_rotation(&mut sim.walls, sb.omega());
         sim.sync_glued();

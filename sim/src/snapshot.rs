@@ -200,7 +200,7 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
             branch,
             o.f_normal,
             o.f_tangential,
-            pairs.spring[k],
+            pairs.spring.get(k).copied().unwrap_or_default(),
             o.sliding,
         );
     }
@@ -252,7 +252,7 @@ pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
     let mut springs = Vec::new();
     for k in 0..sim.pairs.len() {
         let spin = sim.pairs.spin.get(k).copied().unwrap_or_default();
-        let s = WallSprings { tangential: sim.pairs.spring[k], spin };
+        let s = WallSprings { tangential: sim.pairs.spring.get(k).copied().unwrap_or_default(), spin };
         if s != WallSprings::default() {
             springs.push(spring_message(p.id[sim.pairs.i[k] as usize], p.id[sim.pairs.j[k] as usize], 0, &s));
         }
@@ -326,7 +326,7 @@ pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> 
     sim.rng = Rng::from_state(rng);
     sim.time = ck.time_s;
     sim.step = ck.step;
-    sim.law.tangential.mu = ck.mu;
+    sim.set_friction(ck.mu);
     // Ids -> slots.
     let slot: std::collections::HashMap<u32, u32> =
         sim.particles.id.iter().enumerate().map(|(k, &id)| (id, k as u32)).collect();

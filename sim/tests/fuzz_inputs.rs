@@ -15,7 +15,24 @@ fn iters() -> usize {
 }
 
 /// Pieces that make mutations land on meaningful tokens.
-const TOKENS: [&str; 16] = ["-1", "0", "1e308", "nan", "inf", "\"x\"", "[", "]", "=", "\n", "[[walls]]", "true", "1e-30", "-0.0", "#", "[split_bottom]"];
+const TOKENS: [&str; 16] = [
+    "-1",
+    "0",
+    "1e308",
+    "nan",
+    "inf",
+    "\"x\"",
+    "[",
+    "]",
+    "=",
+    "\n",
+    "[[walls]]",
+    "true",
+    "1e-30",
+    "-0.0",
+    "#",
+    "[split_bottom]",
+];
 
 fn mutate(rng: &mut Rng, text: &str) -> String {
     let mut s: Vec<char> = text.chars().collect();
@@ -36,7 +53,9 @@ fn mutate(rng: &mut Rng, text: &str) -> String {
             }
             2 => {
                 // Replace a number-looking run by a token.
-                let end = (k..s.len()).find(|&e| !(s[e].is_ascii_digit() || s[e] == '.' || s[e] == 'e' || s[e] == '-')).unwrap_or(s.len());
+                let end = (k..s.len())
+                    .find(|&e| !(s[e].is_ascii_digit() || s[e] == '.' || s[e] == 'e' || s[e] == '-'))
+                    .unwrap_or(s.len());
                 let t = TOKENS[(rng.next_u64() as usize) % TOKENS.len()];
                 s.splice(k..end, t.chars());
             }
@@ -61,7 +80,9 @@ fn mutated_scenes_never_panic() {
             Err(e) => Err(e.to_string()),
             // Building checks ranges that need the particles; keep the expensive ones small.
             Ok(spec) if spec.split_bottom.as_ref().is_some_and(|sb| sb.particles > 5000) => Ok(()),
-            Ok(spec) if matches!(&spec.particles, shearcell_sim::config::ParticleSource::Generate(g) if g.count > 5000) => Ok(()),
+            Ok(spec) if matches!(&spec.particles, shearcell_sim::config::ParticleSource::Generate(g) if g.count > 5000) => {
+                Ok(())
+            }
             Ok(spec) => scene::build(&spec).map(|_| ()).map_err(|e| e.to_string()),
         }));
         match outcome {
@@ -73,7 +94,11 @@ fn mutated_scenes_never_panic() {
             Err(_) => panic!("scene parser or build panicked on mutation {i}:\n{text}"),
         }
     }
-    eprintln!("fuzz scenes: {} in {:.1} s: {ok} built, {err} clear errors, 0 panics", iters(), started.elapsed().as_secs_f64());
+    eprintln!(
+        "fuzz scenes: {} in {:.1} s: {ok} built, {err} clear errors, 0 panics",
+        iters(),
+        started.elapsed().as_secs_f64()
+    );
 }
 
 #[test]
@@ -83,7 +108,9 @@ fn mutated_particle_csvs_never_panic() {
     let (mut ok, mut err) = (0, 0);
     for i in 0..iters() {
         let text = mutate(&mut rng, base);
-        match catch_unwind(AssertUnwindSafe(|| parse_particle_csv(&text, "fuzz.csv").map(|r| r.len()).map_err(|e| e.to_string()))) {
+        match catch_unwind(AssertUnwindSafe(|| {
+            parse_particle_csv(&text, "fuzz.csv").map(|r| r.len()).map_err(|e| e.to_string())
+        })) {
             Ok(Ok(_)) => ok += 1,
             Ok(Err(e)) => {
                 assert!(e.contains("fuzz.csv"), "error must name the file: {e}");

@@ -88,7 +88,7 @@ fn frictionless_and_very_frictional_run_stably() {
         let mut sim = gas(&params(100.0, 0.002, mu, true), 1.0, 0.02, 2);
         run_stably(&mut sim, 3000);
         if mu == 0.0 {
-            assert!(sim.pairs.spring.iter().all(|s| *s == DVec3::ZERO), "no springs without friction");
+            assert!(sim.pairs.spring.is_empty(), "no springs kept without friction");
         }
     }
 }

@@ -18,7 +18,8 @@ pub fn generate(spec: &GenerateSpec, file: &str, rng: &mut Rng) -> Result<Vec<Pa
         (extent.y / spacing).floor() as usize,
         (extent.z / spacing).floor() as usize,
     ];
-    let sites = dims[0] * dims[1] * dims[2];
+    // Saturating: tiny radii in a large region give more sites than usize holds.
+    let sites = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
     if sites < spec.count {
         return Err(ConfigError::Range {
             file: file.to_owned(),
@@ -32,7 +33,7 @@ pub fn generate(spec: &GenerateSpec, file: &str, rng: &mut Rng) -> Result<Vec<Pa
     }
     let mut rows = Vec::with_capacity(spec.count);
     for k in 0..spec.count {
-        let (ix, iy, iz) = (k % dims[0], (k / dims[0]) % dims[1], k / (dims[0] * dims[1]));
+        let (ix, iy, iz) = (k % dims[0], (k / dims[0]) % dims[1], k / dims[0].saturating_mul(dims[1]));
         let radius = rng.uniform_in(spec.radius_min, spec.radius_max);
         let slack = 0.5 * spacing - radius;
         let centre = spec.region_min + DVec3::new(ix as f64 + 0.5, iy as f64 + 0.5, iz as f64 + 0.5) * spacing;
@@ -49,4 +50,25 @@ pub fn generate(spec: &GenerateSpec, file: &str, rng: &mut Rng) -> Result<Vec<Pa
         });
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression (found by the scene fuzzer): the site count overflowed for tiny radii.
+    #[test]
+    fn lattice_site_count_does_not_overflow_for_tiny_radii() {
+        let spec = GenerateSpec {
+            count: 3,
+            radius_min: 1e-30,
+            radius_max: 1e-30,
+            seed: 1,
+            region_min: DVec3::ZERO,
+            region_max: DVec3::splat(1.0),
+            velocity_spread: 0.0,
+        };
+        let rows = generate(&spec, "t.toml", &mut Rng::seed_from(1)).unwrap();
+        assert_eq!(rows.len(), 3);
+    }
 }
