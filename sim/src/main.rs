@@ -266,6 +266,9 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop))?;
         signal_hook::flag::register(sig, Arc::clone(&stop))?;
     }
+    // Exceeding a file-size limit must be a write error (reported, log valid up to its last
+    // complete chunk), not a kill by SIGXFSZ.
+    signal_hook::flag::register(signal_hook::consts::SIGXFSZ, Arc::new(AtomicBool::new(false)))?;
     let schedule = Schedule::from_spec(&spec.output, sim.dt);
     let opts = RunOptions {
         end_step: (spec.end_time / sim.dt).round() as u64,

@@ -45,7 +45,8 @@ fn check_prints_derived_numbers_of_default_scene() {
 #[test]
 fn bad_inputs_are_refused_with_their_stated_message() {
     // (scene, the file the message must name, further fragments)
-    let cases: [(&str, &str, &[&str]); 10] = [
+    let cases: [(&str, &str, &[&str]); 11] = [
+        ("empty_csv.toml", "empty.csv", &["empty file", "x,y,z,radius"]),
         ("overlapping.toml", "overlapping.toml", &["particles 0 and 1 overlap", "at most 0.5"]),
         ("behind_wall.toml", "behind_wall.toml", &["particle 1", "behind wall 0"]),
         ("out_of_box.toml", "out_of_box.toml", &["outside the periodic box along x"]),
@@ -175,4 +176,33 @@ fn bench_reports_rates_memory_and_time_split() {
     ] {
         assert!(t.contains(needle), "bench lacks `{needle}`:\n{t}");
     }
+}
+
+/// Bad logs given to `sim resume`: a corrupted one is refused naming the file and byte offset;
+/// a truncated one resumes from its last complete checkpoint.
+#[test]
+fn resume_of_corrupted_log_is_refused_and_truncated_log_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.mcap");
+    let scene = scene_file("small-box.toml");
+    let o = sim(&["--scene", scene.to_str().unwrap(), "--out", good.to_str().unwrap(), "--quiet", "--end", "0.02"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let bytes = std::fs::read(&good).unwrap();
+    let mut bad = bytes.clone();
+    let mid = bad.len() / 2;
+    for b in &mut bad[mid..mid + 16] {
+        *b ^= 0xa5;
+    }
+    let corrupted = dir.path().join("corrupted.mcap");
+    std::fs::write(&corrupted, &bad).unwrap();
+    let o =
+        sim(&["resume", corrupted.to_str().unwrap(), "--out", dir.path().join("x.mcap").to_str().unwrap(), "--quiet"]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    assert!(t.contains("corrupted.mcap") && (t.contains("at byte") || t.contains("cannot decode")), "{t}");
+    let truncated = dir.path().join("truncated.mcap");
+    std::fs::write(&truncated, &bytes[..bytes.len() * 3 / 4]).unwrap();
+    let o =
+        sim(&["resume", truncated.to_str().unwrap(), "--out", dir.path().join("y.mcap").to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
 }

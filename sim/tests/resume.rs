@@ -90,10 +90,19 @@ fn resume_of_a_log_without_checkpoint_is_a_clear_error() {
     assert!(t.contains("x.mcap") && t.contains("no /scene message"), "{t}");
 }
 
-/// SIGTERM: the run finishes its step, writes a checkpoint and a stop event (reason: signal),
-/// closes the log properly and exits with 130; the log then resumes to the same end.
+/// SIGTERM and SIGINT: the run finishes its step, writes a checkpoint and a stop event (reason:
+/// signal), closes the log properly and exits with 130.
 #[test]
 fn sigterm_stops_cleanly_with_checkpoint_and_stop_event() {
+    stops_cleanly_on("-TERM");
+}
+
+#[test]
+fn sigint_stops_cleanly_with_checkpoint_and_stop_event() {
+    stops_cleanly_on("-INT");
+}
+
+fn stops_cleanly_on(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("term.mcap");
     let mut child = sim()
@@ -103,7 +112,7 @@ fn sigterm_stops_cleanly_with_checkpoint_and_stop_event() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    let status = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let code = child.wait().unwrap().code();
     let mut r = LogReader::open(&log).unwrap();
@@ -126,4 +135,32 @@ fn sigterm_stops_cleanly_with_checkpoint_and_stop_event() {
     assert_eq!(stop.reason, v1::StopReason::Signal as i32, "{}", stop.detail);
     let ck = last_checkpoint(&log).unwrap();
     assert!(ck.step > 0);
+}
+
+/// A log that hits a write error (here the file-size limit of `ulimit -f`, as a full disk
+/// would): the run stops with a clear error naming the file, and the log is readable up to its
+/// last complete chunk.
+#[test]
+fn write_error_stops_the_run_clearly_and_keeps_the_log_readable() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("limited.mcap");
+    let cmd = format!(
+        "ulimit -f 256; exec '{}' --scene '{}' --out '{}' --quiet",
+        env!("CARGO_BIN_EXE_sim"),
+        scene().display(),
+        log.display()
+    );
+    let o = Command::new("bash").args(["-c", &cmd]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot write log file") && err.contains("limited.mcap"), "{err}");
+    let size = std::fs::metadata(&log).unwrap().len();
+    assert!(size <= 256 * 1024, "the limit held: {size} bytes");
+    let mut r = LogReader::open(&log).unwrap();
+    let mut n = 0;
+    while r.next_message().unwrap().is_some() {
+        n += 1;
+    }
+    assert!(n > 3, "complete chunks before the limit are readable ({n} messages)");
+    assert!(!r.summary().complete && r.summary().truncated_at.is_some());
 }
