@@ -21,7 +21,7 @@ use crate::walls::Wall;
 pub const EMBEDDED: [(&str, &str, &str); 4] = [
     (
         "demo",
-        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; 133 s on 2 cores (measured)",
+        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; about 2 min on 2 cores (measured 123 s)",
         include_str!("../../scenes/demo.toml"),
     ),
     (
