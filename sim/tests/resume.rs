@@ -1,6 +1,8 @@
 //! Crash safety: runs killed with SIGKILL at several points are resumed from the last complete
 //! checkpoint of their cut-off log, and end bit for bit where an uninterrupted run ends.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -115,16 +117,8 @@ fn stops_cleanly_on(signal: &str) {
     let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let code = child.wait().unwrap().code();
-    let mut r = LogReader::open(&log).unwrap();
-    let mut stop = None;
-    while let Some(m) = r.next_message().unwrap() {
-        if m.topic == Topic::Events
-            && let Some(v1::event::Kind::RunStopped(s)) = r.decode::<v1::Event>(&m).unwrap().kind
-        {
-            stop = Some(s);
-        }
-    }
-    assert!(r.summary().complete, "the log must be closed properly");
+    let (stop, complete) = common::stop_event(&log);
+    assert!(complete, "the log must be closed properly");
     let stop = stop.expect("stop event");
     if code == Some(0) {
         // The run had already finished: nothing to interrupt on this machine.

@@ -8,7 +8,7 @@ use std::process::Command;
 
 use common::*;
 use glam::DVec3;
-use shearcell_proto::{LogReader, Topic, v1};
+use shearcell_proto::v1;
 use shearcell_sim::Simulation;
 use shearcell_sim::boundary::PeriodicBox;
 use shearcell_sim::config::{ContactParams, parse_scene};
@@ -138,16 +138,8 @@ fn forced_unstable_dt_is_caught_and_leaves_a_readable_log() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
-    let mut r = LogReader::open(&log).unwrap();
-    let mut stop = None;
-    while let Some(m) = r.next_message().unwrap() {
-        if m.topic == Topic::Events
-            && let Some(v1::event::Kind::RunStopped(s)) = r.decode::<v1::Event>(&m).unwrap().kind
-        {
-            stop = Some(s);
-        }
-    }
-    assert!(r.summary().complete);
+    let (stop, complete) = common::stop_event(&log);
+    assert!(complete);
     let stop = stop.unwrap();
     assert_eq!(stop.reason, v1::StopReason::BlowUp as i32);
     assert!(stop.detail.contains("overlap") && stop.detail.contains("last good checkpoint"), "{}", stop.detail);

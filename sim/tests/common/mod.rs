@@ -96,3 +96,18 @@ pub fn exact(kn: f64, gamma_n: f64, m_r: f64, v0: f64, clipped: bool) -> Exact {
     let rate = v0 * (-eta * t).exp() * ((w * t).cos() - eta / w * (w * t).sin());
     Exact { duration: t, restitution: -rate / v0, max_overlap }
 }
+
+/// The stop event of a log and whether the log was closed properly.
+pub fn stop_event(log: &std::path::Path) -> (Option<shearcell_proto::v1::RunStopped>, bool) {
+    use shearcell_proto::{LogReader, Topic, v1};
+    let mut r = LogReader::open(log).unwrap();
+    let mut stop = None;
+    while let Some(m) = r.next_message().unwrap() {
+        if m.topic == Topic::Events
+            && let Some(v1::event::Kind::RunStopped(s)) = r.decode::<v1::Event>(&m).unwrap().kind
+        {
+            stop = Some(s);
+        }
+    }
+    (stop, r.summary().complete)
+}
