@@ -27,16 +27,25 @@ pub struct Parent {
     pub path: PathBuf,
     pub scene: v1::Scene,
     pub checkpoint: v1::Checkpoint,
+    /// The parent's own `--set` changes (and those it inherited), `KEY=VALUE` in order: a
+    /// branch or resume of a branch applies them before its own, so a chain of runs keeps
+    /// them (the stored scene TOML is the unchanged base).
+    pub changes: Vec<String>,
 }
 
 /// Reads the scene and the last checkpoint of `path` (a cut-off log is fine).
 pub fn read_parent(path: &Path) -> Result<Parent, BranchError> {
-    let mut reader = LogReader::open(path)?.with_topics(&[Topic::Scene, Topic::Checkpoint]);
-    let (mut scene, mut checkpoint) = (None, None);
+    let mut reader = LogReader::open(path)?.with_topics(&[Topic::Scene, Topic::Checkpoint, Topic::Events]);
+    let (mut scene, mut checkpoint, mut changes) = (None, None, Vec::new());
     while let Some(m) = reader.next_message()? {
         match m.topic {
             Topic::Scene => scene = Some(reader.decode::<v1::Scene>(&m)?),
             Topic::Checkpoint => checkpoint = Some(m),
+            Topic::Events => {
+                if let Some(v1::event::Kind::ParameterChanged(c)) = reader.decode::<v1::Event>(&m)?.kind {
+                    changes.push(format!("{}={}", c.path, c.new_value));
+                }
+            }
             _ => {}
         }
     }
@@ -44,7 +53,7 @@ pub fn read_parent(path: &Path) -> Result<Parent, BranchError> {
     let scene = scene.ok_or_else(|| log_err("no /scene message: not a shearcell log"))?;
     let checkpoint = checkpoint.ok_or_else(|| log_err("no checkpoint to branch from"))?;
     let checkpoint = reader.decode::<v1::Checkpoint>(&checkpoint)?;
-    Ok(Parent { path: path.to_owned(), scene, checkpoint })
+    Ok(Parent { path: path.to_owned(), scene, checkpoint, changes })
 }
 
 /// The parent's scene, parsed again from its stored TOML. Relative particle files resolve

@@ -222,20 +222,17 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         bail!("--set changes parameters of a branch; it needs --from LOG (edit the scene file otherwise)");
     }
     let mut changes = Vec::new();
-    for assignment in &args.set {
+    let inherited = parent.as_ref().map(|p| p.changes.clone()).unwrap_or_default();
+    for assignment in inherited.iter().chain(&args.set) {
         changes.push(branch::apply_set(&mut spec, assignment)?);
     }
     if let Some(end) = args.end {
         if !(end.is_finite() && end >= 0.0) {
             bail!("--end {end} must be a non-negative time in seconds");
         }
-        match &mut spec.split_bottom {
-            Some(sb) => {
-                sb.shear_time = end;
-                spec.end_time = sb.settle_max + end;
-            }
-            None => spec.end_time = end,
-        }
+        // Recorded as a change like `--set`, so that `sim resume` of this log keeps it.
+        let key = if spec.split_bottom.is_some() { "split_bottom.shear_time" } else { "time.end" };
+        changes.push(branch::apply_set(&mut spec, &format!("{key}={end}"))?);
     }
     if let Some(t) = args.threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;

@@ -158,3 +158,40 @@ fn write_error_stops_the_run_clearly_and_keeps_the_log_readable() {
     assert!(n > 3, "complete chunks before the limit are readable ({n} messages)");
     assert!(!r.summary().complete && r.summary().truncated_at.is_some());
 }
+
+/// Regression: `sim resume` rebuilt the scene from the stored TOML and lost the run's `--end`
+/// and `--set` changes (a 4-s branch resumed as an 8-s one, with the preset's μ in its scene).
+/// Changes are now events that every descendant applies again and records in turn.
+#[test]
+fn resume_keeps_the_end_override_and_set_changes() {
+    let dir = tempfile::tempdir().unwrap();
+    let short = dir.path().join("short.mcap");
+    let o = sim()
+        .args(["--scene", scene().to_str().unwrap(), "--end", "0.02", "--out", short.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let branch = dir.path().join("branch.mcap");
+    let o = sim()
+        .args(["--from", short.to_str().unwrap(), "--set", "contact.mu=0.1", "--out", branch.to_str().unwrap()])
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let resumed = dir.path().join("resumed.mcap");
+    let o = sim()
+        .args(["resume", branch.to_str().unwrap(), "--out", resumed.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for log in [&short, &branch, &resumed] {
+        let mut r = LogReader::open(log).unwrap().with_topics(&[Topic::Scene]);
+        let m = r.next_message().unwrap().unwrap();
+        let s: v1::Scene = r.decode(&m).unwrap();
+        assert_eq!(s.end_time_s, 0.02, "{}", log.display());
+        let mu = if log == &short { 0.5 } else { 0.1 };
+        assert_eq!(s.contact.unwrap().mu, mu, "{}", log.display());
+        let t = last_checkpoint(log).unwrap().time_s;
+        assert!((t - 0.02).abs() < 1e-5, "{}: last checkpoint at {t} s", log.display());
+    }
+}

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The paper's friction sweep on the `sweep` preset: one preparation at mu_p = 0, nine shearing
+# branches from its checkpoint, then `analyze sweep` and `analyze figures` into
+# results/friction-sweep/. Resumable: a branch whose log exists without its `.done` marker was
+# interrupted and is continued with `sim resume` (a further part log); finished branches are kept.
+#
+# Usage (from the repository root):
+#   studies/friction-sweep/run.sh                 # all nine values, the preset's 8 s of shearing
+#   SHEAR_S=4 studies/friction-sweep/run.sh       # shorter branches
+#   MUS="0 0.5" studies/friction-sweep/run.sh     # a subset
+# Environment: RUNS (log folder, default runs/friction-sweep), THREADS (default all cores),
+# NICE (default 0), SKIP_SIM=1 (analysis only).
+set -euo pipefail
+root=$(git rev-parse --show-toplevel)
+cd "$root"
+runs=${RUNS:-runs/friction-sweep}
+shear_s=${SHEAR_S:-8}
+mus=${MUS:-"0 1.0 0.1 0.01 0.5 0.02 0.2 0.005 0.05"}
+threads=${THREADS:-$(nproc)}
+nice_level=${NICE:-0}
+mkdir -p "$runs"
+log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$runs/timings.log"; }
+sim() { nice -n "$nice_level" ./target/release/sim --threads "$threads" --quiet "$@"; }
+
+if [ -z "${SKIP_SIM:-}" ]; then
+  cargo build --release --bin sim
+  if [ ! -e "$runs/prepared.done" ]; then
+    rm -f "$runs/prepared.mcap"
+    log "prepare: sim --preset sweep --prepare-only"
+    t0=$(date +%s)
+    sim --preset sweep --prepare-only --out "$runs/prepared.mcap"
+    touch "$runs/prepared.done"
+    log "prepare done in $(( $(date +%s) - t0 )) s"
+  fi
+  for mu in $mus; do
+    base="$runs/mu-$mu"
+    [ -e "$base.done" ] && continue
+    t0=$(date +%s)
+    if [ -e "$base.mcap" ]; then
+      # Interrupted: continue from the last checkpoint of the newest part.
+      last=$(ls "$base".mcap "$base".part*.mcap 2>/dev/null | sort -V | tail -1)
+      k=$(ls "$base".part*.mcap 2>/dev/null | wc -l)
+      log "mu=$mu: resume $last -> $base.part$((k + 1)).mcap"
+      sim resume "$last" --out "$base.part$((k + 1)).mcap"
+    else
+      log "mu=$mu: branch, $shear_s s of shearing"
+      sim --from "$runs/prepared.mcap" --set contact.mu="$mu" --set split_bottom.shear_time="$shear_s" \
+        --out "$base.mcap"
+    fi
+    touch "$base.done"
+    log "mu=$mu done in $(( $(date +%s) - t0 )) s"
+  done
+fi
