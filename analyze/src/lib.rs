@@ -1,5 +1,15 @@
-//! shearcell analysis: reads logs (never links the engine) into polars frames.
+//! shearcell analysis: reads logs (never links the engine) into polars frames and computes the
+//! paper's coarse-grained fields, shear band, sub-networks and sweep tables.
 
+pub mod analysis;
+pub mod band;
+pub mod cg;
 pub mod export;
+pub mod fields;
+pub mod grid;
 pub mod info;
 pub mod load;
+pub mod steady;
+pub mod sweep;
+pub mod tables;
+pub mod tensor;

@@ -4,7 +4,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use shearcell_analyze::analysis::{Options, analyze_run};
 use shearcell_analyze::export::{Format, Selection, What, export};
+use shearcell_analyze::{sweep, tables};
 
 use shearcell_proto::LONG_VERSION;
 
@@ -13,6 +15,8 @@ use shearcell_proto::LONG_VERSION;
 /// Examples:
 ///   analyze info run.mcap
 ///   analyze export run.mcap --what contacts --snapshots last --out contacts.parquet
+///   analyze fields run.mcap --out fields/          coarse-grained fields and the shear band
+///   analyze sweep runs/mu-*.mcap --out sweep/       one row per friction coefficient
 #[derive(Debug, Parser)]
 #[command(name = "analyze", version = LONG_VERSION, long_version = LONG_VERSION, verbatim_doc_comment)]
 struct Cli {
@@ -34,8 +38,106 @@ enum FormatArg {
     Parquet,
 }
 
+/// Binning, window and band options shared by `fields` and `sweep`.
+#[derive(Debug, Clone, clap::Args)]
+struct AnalysisArgs {
+    /// Radial bin width [m] (default: 2 mean particle diameters).
+    #[arg(long, value_name = "M")]
+    dr: Option<f64>,
+    /// Vertical bin width [m] (default: 2 mean particle diameters).
+    #[arg(long, value_name = "M")]
+    dz: Option<f64>,
+    /// Start of the averaging window [s] (default: shear start plus the transient found by the
+    /// MSER rule on the kinetic energy and contact count).
+    #[arg(long, value_name = "S")]
+    from_time: Option<f64>,
+    /// End of the averaging window [s] (default: the last snapshot).
+    #[arg(long, value_name = "S")]
+    to_time: Option<f64>,
+    /// Blocks for the standard errors (consecutive, equal time spans).
+    #[arg(long, default_value_t = 5)]
+    blocks: usize,
+    /// Band bins lie within this many widths W of the band centre R_c(z).
+    #[arg(long, default_value_t = 1.0)]
+    band_width_factor: f64,
+    /// Band bins need at least this packing fraction (leaves out the dilute surface).
+    #[arg(long, default_value_t = 0.45)]
+    band_min_packing: f64,
+    /// Band bin centres keep this distance [m] from the bottom and the cylinders (default:
+    /// 1.5 mean particle diameters).
+    #[arg(long, value_name = "M")]
+    wall_clearance: Option<f64>,
+}
+
+impl AnalysisArgs {
+    fn options(&self) -> anyhow::Result<Options> {
+        for (name, v) in [("--dr", self.dr), ("--dz", self.dz), ("--wall-clearance", self.wall_clearance)] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                anyhow::bail!("{name} {v}: must be a positive length in metres");
+            }
+        }
+        if !(self.band_width_factor > 0.0 && self.band_width_factor.is_finite()) {
+            anyhow::bail!("--band-width-factor {}: must be positive", self.band_width_factor);
+        }
+        if !(0.0..1.0).contains(&self.band_min_packing) {
+            anyhow::bail!("--band-min-packing {}: must be in [0, 1)", self.band_min_packing);
+        }
+        if self.blocks == 0 {
+            anyhow::bail!("--blocks 0: need at least 1 block");
+        }
+        if let (Some(a), Some(b)) = (self.from_time, self.to_time)
+            && a > b
+        {
+            anyhow::bail!("--from-time {a} must not be after --to-time {b}");
+        }
+        Ok(Options {
+            dr_m: self.dr,
+            dz_m: self.dz,
+            from_time_s: self.from_time,
+            to_time_s: self.to_time,
+            blocks: self.blocks,
+            band_width_factor: self.band_width_factor,
+            band_min_packing: self.band_min_packing,
+            wall_clearance_m: self.wall_clearance,
+            ..Options::default()
+        })
+    }
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Coarse-grained fields of one run (a log and any `sim resume` continuations of it):
+    /// time-averaged over the steady window in toroidal (r, z) bins, with block standard
+    /// errors; the shear band per height from an erf fit of omega/Omega. Writes
+    /// DIR/fields.{csv,parquet} (one row per bin), DIR/band.{csv,parquet} (one row per height)
+    /// and DIR/fields.txt (window, bins, criteria, conventions).
+    Fields {
+        /// Log(s) of one run.
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+    },
+    /// Friction sweep table: logs are grouped by their mu_p; one row per mu_p with band
+    /// averages of mu_macro, s_D and F_dev for all/weak/strong contacts, F_v, coordination,
+    /// packing fraction, pressure, shear rate, inertial number, R_c and W at the surface, each
+    /// with its block standard error. Writes DIR/sweep.{csv,parquet} and DIR/sweep.txt and
+    /// prints the table.
+    Sweep {
+        /// Logs of the sweep (any order; continuations join their run).
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+    },
     /// Print what a log holds: scene, channels and message counts, time range, how it ended.
     Info {
         /// Log file (MCAP).
@@ -104,6 +206,43 @@ fn real_main() -> anyhow::Result<()> {
                 }
                 _ => println!("ended: no stop event"),
             }
+        }
+        Command::Fields { logs, out, analysis } => {
+            let opts = analysis.options()?;
+            let t0 = std::time::Instant::now();
+            let res = analyze_run(&logs, &opts)?;
+            let secs = t0.elapsed().as_secs_f64();
+            let mut fields = tables::fields_frame(&res)?;
+            let mut band = tables::band_frame(&res)?;
+            tables::write_both(&mut fields, &out, "fields")?;
+            tables::write_both(&mut band, &out, "band")?;
+            let text = tables::describe(&res);
+            std::fs::write(out.join("fields.txt"), &text)?;
+            eprint!("{text}");
+            eprintln!(
+                "analyze: {} bins ({} in the band), {:.0} contacts/s; wrote {}/fields.*, band.*",
+                res.fields.len(),
+                res.band.iter().filter(|b| **b).count(),
+                res.contacts_read as f64 / secs,
+                out.display()
+            );
+        }
+        Command::Sweep { logs, out, analysis } => {
+            let opts = analysis.options()?;
+            let results = sweep::sweep(&logs, &opts)?;
+            let rows: Vec<_> = results.iter().map(sweep::sweep_row).collect();
+            let mut df = tables::frame_of(&rows)?;
+            tables::write_both(&mut df, &out, "sweep")?;
+            let table = sweep::print_table(&rows);
+            let mut text = String::new();
+            for r in &results {
+                text += &tables::describe(r);
+                text += "\n";
+            }
+            text += &table;
+            std::fs::write(out.join("sweep.txt"), &text)?;
+            print!("{table}");
+            eprintln!("analyze: wrote {}/sweep.csv, sweep.parquet, sweep.txt", out.display());
         }
         Command::Export { log, what, snapshots, out, format } => {
             let format = match format {

@@ -1,0 +1,346 @@
+//! Coarse-graining, one snapshot at a time: particles and contacts are summed into toroidal
+//! (r, z) bins (`grid`). Sums are additive over snapshots, so any time window or block is the
+//! sum of its snapshots, and memory is one set of bins per window or block.
+//!
+//! Assignment rules (paper §2.3, Eqs. 1–2; the partial-volume weighting of the paper is replaced
+//! by assigning each particle wholly to the bin of its centre, which is exact for bins much
+//! wider than a particle and documented in the outputs):
+//! - a particle contributes its mass, volume and velocity to the bin of its centre;
+//! - a contact contributes to the bin of each particle it touches, with the vector l from that
+//!   particle's centre to the contact point: σ_c = −(1/V) Σ_p Σ_c l^{pc} ⊗ f^{pc} (f^{pc} the
+//!   force on p), so that the two halves of a pair add up to the paper's r^c ⊗ f^c and the
+//!   pressure is positive in compression; a wall contact has one half;
+//! - the fabric adds V_p n ⊗ n for each contact of p (n = l^{pc}/|l^{pc}|);
+//! - weak and strong: a contact is weak when f* = |f_n| / ⟨|f_n|⟩ < 1 and strong otherwise,
+//!   ⟨|f_n|⟩ the mean over the contacts whose contact point lies in the same bin in the same
+//!   snapshot (the paper's "mean at the same pressure"; a contact point up to one bin outside
+//!   the grid, as on the bottom wall, counts in the nearest bin); otherwise the snapshot mean.
+//!
+//! Every tensor is summed in the cylindrical basis (e_r, e_φ, e_z) at the particle's centre;
+//! for a pair across a periodic face of a sector the partner's image position r_i − branch is
+//! used, which has the partner's (r, z) and a consistent basis.
+
+use shearcell_proto::v1;
+
+use crate::grid::Grid;
+use crate::tensor::{Mat3, Vec3, ZERO, add_scaled, dot, outer, to_cylindrical};
+
+/// Sub-networks: every contact is in `ALL` and in one of `WEAK`, `STRONG`.
+pub const ALL: usize = 0;
+pub const WEAK: usize = 1;
+pub const STRONG: usize = 2;
+pub const NETWORKS: [&str; 3] = ["all", "weak", "strong"];
+
+/// Time-independent particle properties, indexed by particle id.
+#[derive(Debug, Clone, Default)]
+pub struct Statics {
+    pub radius_m: Vec<f64>,
+    pub mass_kg: Vec<f64>,
+    pub glued: Vec<bool>,
+    pub known: Vec<bool>,
+}
+
+impl Statics {
+    pub fn from_scene(scene: &v1::Scene) -> Result<Self, String> {
+        let p = scene.particles.as_ref().ok_or("the scene message lists no particles")?;
+        let n = p.id.len();
+        if p.radius_m.len() != n || p.mass_kg.len() != n {
+            return Err(format!(
+                "scene particles: {n} ids but {} radii and {} masses",
+                p.radius_m.len(),
+                p.mass_kg.len()
+            ));
+        }
+        let max = p.id.iter().copied().max().map_or(0, |m| m as usize + 1);
+        let mut s = Statics {
+            radius_m: vec![0.0; max],
+            mass_kg: vec![0.0; max],
+            glued: vec![false; max],
+            known: vec![false; max],
+        };
+        for (k, &id) in p.id.iter().enumerate() {
+            let id = id as usize;
+            s.radius_m[id] = p.radius_m[k];
+            s.mass_kg[id] = p.mass_kg[k];
+            s.glued[id] = p.glued_to_wall.get(k).is_some_and(|&w| w > 0);
+            s.known[id] = true;
+        }
+        Ok(s)
+    }
+
+    fn check(&self, id: u32, what: &str) -> Result<usize, String> {
+        let k = id as usize;
+        if self.known.get(k).copied().unwrap_or(false) {
+            Ok(k)
+        } else {
+            Err(format!("{what}: particle id {id} is not in the scene"))
+        }
+    }
+
+    /// Volume of particle `k` [m³].
+    pub fn volume(&self, k: usize) -> f64 {
+        4.0 / 3.0 * std::f64::consts::PI * self.radius_m[k].powi(3)
+    }
+}
+
+/// Sums over the particles and contacts of a set of snapshots in one bin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BinSums {
+    /// Particle centres counted (particles × snapshots).
+    pub samples: f64,
+    /// Σ m [kg], Σ V_p [m³].
+    pub mass_kg: f64,
+    pub solid_m3: f64,
+    /// Σ m v in (r, φ, z) [kg m/s] and Σ m v_φ/r [kg/s].
+    pub momentum: Vec3,
+    pub angular: f64,
+    /// Σ m v' ⊗ v', v' relative to the bin's mean velocity in that snapshot [kg m²/s²].
+    pub kinetic: Mat3,
+    /// −Σ l ⊗ f per network [N m] and Σ V_p n ⊗ n per network [m³].
+    pub stress: [Mat3; 3],
+    pub fabric: [Mat3; 3],
+    /// Contact ends (one per particle of a contact) per network.
+    pub ends: [f64; 3],
+    /// Σ |f_n| [N] and count of the contacts whose contact point lies in the bin.
+    pub force_sum_n: f64,
+    pub force_count: f64,
+}
+
+impl Default for BinSums {
+    fn default() -> Self {
+        Self {
+            samples: 0.0,
+            mass_kg: 0.0,
+            solid_m3: 0.0,
+            momentum: [0.0; 3],
+            angular: 0.0,
+            kinetic: ZERO,
+            stress: [ZERO; 3],
+            fabric: [ZERO; 3],
+            ends: [0.0; 3],
+            force_sum_n: 0.0,
+            force_count: 0.0,
+        }
+    }
+}
+
+impl BinSums {
+    pub fn add(&mut self, o: &BinSums) {
+        self.samples += o.samples;
+        self.mass_kg += o.mass_kg;
+        self.solid_m3 += o.solid_m3;
+        for k in 0..3 {
+            self.momentum[k] += o.momentum[k];
+            self.ends[k] += o.ends[k];
+            add_scaled(&mut self.stress[k], &o.stress[k], 1.0);
+            add_scaled(&mut self.fabric[k], &o.fabric[k], 1.0);
+        }
+        self.angular += o.angular;
+        add_scaled(&mut self.kinetic, &o.kinetic, 1.0);
+        self.force_sum_n += o.force_sum_n;
+        self.force_count += o.force_count;
+    }
+}
+
+fn v3(packed: &[f64], k: usize) -> Vec3 {
+    [packed[3 * k], packed[3 * k + 1], packed[3 * k + 2]]
+}
+
+fn check_len(what: &str, field: &str, packed: &[f64], n: usize) -> Result<(), String> {
+    if packed.len() == 3 * n {
+        Ok(())
+    } else {
+        Err(format!("{what}: `{field}` holds {} values for {n} entries (expected {})", packed.len(), 3 * n))
+    }
+}
+
+/// Adds one particle snapshot to `bins` (kinetic stress relative to each bin's mean velocity in
+/// this snapshot).
+pub fn add_particles(
+    grid: &Grid,
+    statics: &Statics,
+    s: &v1::ParticleStates,
+    bins: &mut [BinSums],
+) -> Result<(), String> {
+    let n = s.id.len();
+    let what = format!("particle snapshot at t = {} s", s.time_s);
+    check_len(&what, "position_m", &s.position_m, n)?;
+    check_len(&what, "velocity_m_per_s", &s.velocity_m_per_s, n)?;
+    // Per-bin Σm, Σ m v, Σ m v⊗v of this snapshot, for the fluctuation part.
+    let mut snap = vec![(0.0, [0.0; 3], ZERO); grid.len()];
+    for k in 0..n {
+        let id = statics.check(s.id[k], &what)?;
+        let p = v3(&s.position_m, k);
+        let r = p[0].hypot(p[1]);
+        let Some(b) = grid.index(r, p[2]) else { continue };
+        let m = statics.mass_kg[id];
+        let v = to_cylindrical(p, v3(&s.velocity_m_per_s, k));
+        let bin = &mut bins[b];
+        bin.samples += 1.0;
+        bin.mass_kg += m;
+        bin.solid_m3 += statics.volume(id);
+        for (mom, va) in bin.momentum.iter_mut().zip(v) {
+            *mom += m * va;
+        }
+        if r > 0.0 {
+            bin.angular += m * v[1] / r;
+        }
+        let (sm, smv, smvv) = &mut snap[b];
+        *sm += m;
+        for (s, va) in smv.iter_mut().zip(v) {
+            *s += m * va;
+        }
+        add_scaled(smvv, &outer(v, v), m);
+    }
+    for (bin, (m, mv, mvv)) in bins.iter_mut().zip(&snap) {
+        if *m > 0.0 {
+            add_scaled(&mut bin.kinetic, mvv, 1.0);
+            add_scaled(&mut bin.kinetic, &outer(*mv, *mv), -1.0 / m);
+        }
+    }
+    Ok(())
+}
+
+/// One end of a contact as seen from the particle it belongs to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEnd {
+    /// Bin of the particle's centre.
+    pub bin: Option<usize>,
+    /// Particle id.
+    pub particle: usize,
+    /// Centre of the particle (or of its periodic image) [m], Cartesian.
+    pub centre_m: Vec3,
+    /// Vector from the centre to the contact point [m], Cartesian.
+    pub lever_m: Vec3,
+    /// Force on this particle [N], Cartesian.
+    pub force_n: Vec3,
+}
+
+/// One contact of a snapshot, with what the analysis needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactItem {
+    /// Bin of the contact point (clamped into the grid when just outside, see
+    /// `Grid::index_clamped`).
+    pub bin: Option<usize>,
+    pub contact_point_m: Vec3,
+    /// Unit normal (from partner to particle i), Cartesian.
+    pub normal: Vec3,
+    /// |f_n| [N] and |f_t| [N].
+    pub f_normal_n: f64,
+    pub f_tangential_n: f64,
+    pub wall: bool,
+    pub ends: [Option<ContactEnd>; 2],
+}
+
+/// Decodes the contacts of a snapshot into `ContactItem`s (checks the arrays and the ids).
+pub fn contact_items(grid: &Grid, statics: &Statics, c: &v1::Contacts) -> Result<Vec<ContactItem>, String> {
+    let n = c.particle_i.len();
+    let what = format!("contact snapshot at t = {} s", c.time_s);
+    for (field, packed) in [
+        ("normal", &c.normal),
+        ("contact_point_m", &c.contact_point_m),
+        ("branch_m", &c.branch_m),
+        ("force_normal_n", &c.force_normal_n),
+        ("force_tangential_n", &c.force_tangential_n),
+    ] {
+        check_len(&what, field, packed, n)?;
+    }
+    if c.partner.len() != n || c.partner_kind.len() != n || c.overlap_m.len() != n {
+        return Err(format!("{what}: partner, partner_kind and overlap_m must hold {n} entries"));
+    }
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let i = statics.check(c.particle_i[k], &what)?;
+        let wall = c.partner_kind[k] == v1::PartnerKind::Wall as i32;
+        let (nrm, cp, branch) = (v3(&c.normal, k), v3(&c.contact_point_m, k), v3(&c.branch_m, k));
+        let (fnv, ftv) = (v3(&c.force_normal_n, k), v3(&c.force_tangential_n, k));
+        let f = [fnv[0] + ftv[0], fnv[1] + ftv[1], fnv[2] + ftv[2]];
+        let lever_i = if wall {
+            branch.map(|x| -x)
+        } else {
+            let s = -(statics.radius_m[i] - 0.5 * c.overlap_m[k]);
+            nrm.map(|x| s * x)
+        };
+        let centre_i = [cp[0] - lever_i[0], cp[1] - lever_i[1], cp[2] - lever_i[2]];
+        let bin_of = |p: Vec3| grid.index(p[0].hypot(p[1]), p[2]);
+        let end_i = ContactEnd { bin: bin_of(centre_i), particle: i, centre_m: centre_i, lever_m: lever_i, force_n: f };
+        let end_j = if wall {
+            None
+        } else {
+            let j = statics.check(c.partner[k], &what)?;
+            let centre_j = [centre_i[0] - branch[0], centre_i[1] - branch[1], centre_i[2] - branch[2]];
+            let lever_j = [lever_i[0] + branch[0], lever_i[1] + branch[1], lever_i[2] + branch[2]];
+            Some(ContactEnd {
+                bin: bin_of(centre_j),
+                particle: j,
+                centre_m: centre_j,
+                lever_m: lever_j,
+                force_n: f.map(|x| -x),
+            })
+        };
+        out.push(ContactItem {
+            bin: grid.index_clamped(cp[0].hypot(cp[1]), cp[2]),
+            contact_point_m: cp,
+            normal: nrm,
+            f_normal_n: dot(fnv, fnv).sqrt(),
+            f_tangential_n: dot(ftv, ftv).sqrt(),
+            wall,
+            ends: [Some(end_i), end_j],
+        });
+    }
+    Ok(out)
+}
+
+/// Mean |f_n| per bin of the contact points in this snapshot, with the snapshot mean for bins
+/// without contacts and for contacts outside the grid (returned last).
+pub fn mean_normal_force(grid: &Grid, items: &[ContactItem]) -> (Vec<f64>, f64) {
+    let mut sum = vec![(0.0, 0.0); grid.len()];
+    let (mut total, mut count) = (0.0, 0.0);
+    for c in items {
+        total += c.f_normal_n;
+        count += 1.0;
+        if let Some(b) = c.bin {
+            sum[b].0 += c.f_normal_n;
+            sum[b].1 += 1.0;
+        }
+    }
+    let global = if count > 0.0 { total / count } else { 0.0 };
+    (sum.iter().map(|&(s, n)| if n > 0.0 { s / n } else { global }).collect(), global)
+}
+
+/// f* = |f_n| / ⟨|f_n|⟩ of a contact, with ⟨|f_n|⟩ from `mean_normal_force`.
+pub fn f_star(c: &ContactItem, means: &(Vec<f64>, f64)) -> f64 {
+    let mean = c.bin.map_or(means.1, |b| means.0[b]);
+    if mean > 0.0 { c.f_normal_n / mean } else { 0.0 }
+}
+
+/// Adds one contact snapshot to `bins`; returns the number of contacts.
+pub fn add_contacts(grid: &Grid, statics: &Statics, c: &v1::Contacts, bins: &mut [BinSums]) -> Result<usize, String> {
+    let items = contact_items(grid, statics, c)?;
+    let means = mean_normal_force(grid, &items);
+    for item in &items {
+        if let Some(b) = item.bin {
+            bins[b].force_sum_n += item.f_normal_n;
+            bins[b].force_count += 1.0;
+        }
+        let net = if f_star(item, &means) < 1.0 { WEAK } else { STRONG };
+        for end in item.ends.iter().flatten() {
+            let Some(b) = end.bin else { continue };
+            let l = to_cylindrical(end.centre_m, end.lever_m);
+            let f = to_cylindrical(end.centre_m, end.force_n);
+            let len = dot(l, l).sqrt();
+            let lf = outer(l, f);
+            let nn = if len > 0.0 { outer(l, l) } else { ZERO };
+            let v_p = statics.volume(end.particle);
+            let bin = &mut bins[b];
+            for k in [ALL, net] {
+                add_scaled(&mut bin.stress[k], &lf, -1.0);
+                if len > 0.0 {
+                    add_scaled(&mut bin.fabric[k], &nn, v_p / (len * len));
+                }
+                bin.ends[k] += 1.0;
+            }
+        }
+    }
+    Ok(items.len())
+}
