@@ -9,6 +9,7 @@ pub mod fields;
 pub mod grid;
 pub mod info;
 pub mod load;
+pub mod pdf;
 pub mod steady;
 pub mod sweep;
 pub mod tables;

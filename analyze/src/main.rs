@@ -67,6 +67,10 @@ struct AnalysisArgs {
     /// 1.5 mean particle diameters).
     #[arg(long, value_name = "M")]
     wall_clearance: Option<f64>,
+    /// Cone half-angle θ_c [deg] of the compressive/tensile/neutral contact sets
+    /// (|n·e| >= cos θ_c); the PDF summaries are also given at 20° and 45° to show its influence.
+    #[arg(long, value_name = "DEG", default_value_t = shearcell_analyze::pdf::THETA_DEFAULT_DEG)]
+    theta_c: f64,
 }
 
 impl AnalysisArgs {
@@ -86,6 +90,9 @@ impl AnalysisArgs {
         }
         if self.blocks == 0 {
             anyhow::bail!("--blocks 0: need at least 1 block");
+        }
+        if !(self.theta_c > 0.0 && self.theta_c < 90.0) {
+            anyhow::bail!("--theta-c {}: must be in (0, 90) degrees", self.theta_c);
         }
         if let (Some(a), Some(b)) = (self.from_time, self.to_time)
             && a > b
@@ -120,6 +127,12 @@ enum Command {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
+        /// Also the force PDFs of the band contacts, overall and along the strain-rate
+        /// eigendirections: DIR/pdf.{csv,parquet} (P(f*) with Poisson errors) and
+        /// DIR/pdf-summary.{csv,parquet} (mean, variance, weak fraction, tail slope per set,
+        /// with block errors, for θ_c and 20°, 45°).
+        #[arg(long)]
+        pdf: bool,
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
@@ -161,6 +174,13 @@ enum Command {
         #[arg(long, value_enum)]
         format: Option<FormatArg>,
     },
+}
+
+/// θ_c and the two comparison angles.
+fn thetas(theta_c: f64) -> Vec<f64> {
+    let mut t = vec![theta_c];
+    t.extend([20.0, 45.0].into_iter().filter(|x| *x != theta_c));
+    t
 }
 
 fn main() -> ExitCode {
@@ -207,7 +227,7 @@ fn real_main() -> anyhow::Result<()> {
                 _ => println!("ended: no stop event"),
             }
         }
-        Command::Fields { logs, out, analysis } => {
+        Command::Fields { logs, out, pdf, analysis } => {
             let opts = analysis.options()?;
             let t0 = std::time::Instant::now();
             let res = analyze_run(&logs, &opts)?;
@@ -216,7 +236,13 @@ fn real_main() -> anyhow::Result<()> {
             let mut band = tables::band_frame(&res)?;
             tables::write_both(&mut fields, &out, "fields")?;
             tables::write_both(&mut band, &out, "band")?;
-            let text = tables::describe(&res);
+            let mut text = tables::describe(&res);
+            if pdf {
+                let p = shearcell_analyze::pdf::compute(&res, &opts, &thetas(analysis.theta_c))?;
+                tables::write_both(&mut tables::pdf_frame(&p)?, &out, "pdf")?;
+                tables::write_both(&mut tables::pdf_summary_frame(&p)?, &out, "pdf-summary")?;
+                text += &format!("pdf: {} band contacts (theta_c = {} deg)\n", p.window[0][0][0].n, analysis.theta_c);
+            }
             std::fs::write(out.join("fields.txt"), &text)?;
             eprint!("{text}");
             eprintln!(
@@ -230,7 +256,13 @@ fn real_main() -> anyhow::Result<()> {
         Command::Sweep { logs, out, analysis } => {
             let opts = analysis.options()?;
             let results = sweep::sweep(&logs, &opts)?;
-            let rows: Vec<_> = results.iter().map(sweep::sweep_row).collect();
+            let mut rows = Vec::new();
+            for r in &results {
+                let p = shearcell_analyze::pdf::compute(r, &opts, &thetas(analysis.theta_c))?;
+                let mut row = sweep::sweep_row(r);
+                row.extend(shearcell_analyze::pdf::summary(&p, 0));
+                rows.push(row);
+            }
             let mut df = tables::frame_of(&rows)?;
             tables::write_both(&mut df, &out, "sweep")?;
             let table = sweep::print_table(&rows);

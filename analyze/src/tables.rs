@@ -116,3 +116,29 @@ pub fn describe(res: &RunResult) -> String {
         res.contacts_read,
     )
 }
+
+/// The PDF table: `set`, `component`, then the numeric columns of `pdf::pdf_rows`.
+pub fn pdf_frame(p: &crate::pdf::Pdfs) -> anyhow::Result<DataFrame> {
+    let rows = crate::pdf::pdf_rows(p);
+    let mut df = frame_of(&rows.iter().map(|r| r.2.clone()).collect::<Vec<_>>())?;
+    if rows.is_empty() {
+        return Ok(df);
+    }
+    let set: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
+    let comp: Vec<&str> = rows.iter().map(|r| r.1.as_str()).collect();
+    df.insert_column(0, Column::new("set".into(), set))?;
+    df.insert_column(1, Column::new("component".into(), comp))?;
+    Ok(df)
+}
+
+/// One row per θ_c with the PDF summaries.
+pub fn pdf_summary_frame(p: &crate::pdf::Pdfs) -> anyhow::Result<DataFrame> {
+    let rows: Vec<Vec<(String, f64)>> = (0..p.thetas_deg.len())
+        .map(|t| {
+            let mut row = vec![("theta_c_deg".to_owned(), p.thetas_deg[t])];
+            row.extend(crate::pdf::summary(p, t));
+            row
+        })
+        .collect();
+    frame_of(&rows)
+}

@@ -132,6 +132,12 @@ pub fn contacts(particles: &[P], list: &[C], t: f64, step: u64) -> v1::Contacts 
 /// Writes a log: scene, a RotationStarted event at t = 0, then `snapshots` identical
 /// snapshots every 0.1 s (and flat diagnostics, so the steady window is all of them).
 pub fn write_log(path: &Path, particles: &[P], list: &[C], snapshots: usize, mu: f64) {
+    let lists = vec![list.to_vec(); snapshots];
+    write_log_varying(path, particles, &lists, mu);
+}
+
+/// As `write_log`, with the contact list of every snapshot given.
+pub fn write_log_varying(path: &Path, particles: &[P], lists: &[Vec<C>], mu: f64) {
     let mut w = LogWriter::create(path).unwrap();
     w.write_scene(&scene(particles, mu)).unwrap();
     w.write_event(&v1::Event {
@@ -140,7 +146,7 @@ pub fn write_log(path: &Path, particles: &[P], list: &[C], snapshots: usize, mu:
         kind: Some(v1::event::Kind::RotationStarted(v1::RotationStarted { omega_rad_per_s: omega_drive() })),
     })
     .unwrap();
-    for s in 1..=snapshots as u64 {
+    for (s, list) in (1..).zip(lists) {
         let t = 0.1 * s as f64;
         w.write_event(&v1::Event {
             time_s: t,
@@ -163,4 +169,35 @@ pub fn write_log(path: &Path, particles: &[P], list: &[C], snapshots: usize, mu:
 /// (symmetric inside every bin, so bin means sit at the bin centre).
 pub fn centred(x0: f64, w: f64, bins: usize, n: usize) -> Vec<f64> {
     (0..bins * n).map(|k| x0 + (k as f64 + 0.5) * w / n as f64).collect()
+}
+
+/// Deterministic uniform numbers in (0, 1) (xorshift64*).
+#[derive(Debug)]
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        ((x >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    pub fn exponential(&mut self, mean: f64) -> f64 {
+        -mean * self.uniform().ln()
+    }
+
+    pub fn gaussian(&mut self, mean: f64, sd: f64) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        mean + sd * (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+
+    /// A uniformly distributed unit vector.
+    pub fn direction(&mut self) -> [f64; 3] {
+        let z = 2.0 * self.uniform() - 1.0;
+        let phi = 2.0 * std::f64::consts::PI * self.uniform();
+        let s = (1.0 - z * z).sqrt();
+        [s * phi.cos(), s * phi.sin(), z]
+    }
 }

@@ -1,0 +1,268 @@
+//! Force PDFs in the shear band (paper §3.2–3.3, Figs. 4–8), overall and along the
+//! eigendirections of the local strain rate.
+//!
+//! - Contacts: particle–particle contacts whose contact point lies in a band bin, over the
+//!   window's snapshots.
+//! - Normalisation: f_n* = |f_n| / ⟨|f_n|⟩ and f_t* = |f_t| / ⟨|f_t|⟩, the means over all
+//!   contacts of the same bin and snapshot (the overall network "at the same pressure"); the
+//!   direction sets use the same normalisation, as the paper's Figs. 5, 7, 8.
+//! - Directions: a contact is in the compressive (tensile, neutral) set when
+//!   |n · e| ≥ cos θ_c, e the eigenvector of the smallest (largest, middle) eigenvalue of the
+//!   strain-rate tensor of its bin (time-averaged over the window), n its normal.
+//! - Histograms in f* from 0 to `F_MAX` in bins of `BIN`; P = count / (N · width) with the
+//!   Poisson error √count / (N · width); contacts beyond `F_MAX` count in N (the PDF stays
+//!   normalised over all contacts) and are reported as overflow.
+//! - Summaries: mean, variance, weak fraction (f* < 1), and the exponential tail slope β of
+//!   P ∝ exp(−β f*) from a weighted least-squares fit of ln P over f* in [`TAIL_FROM`,
+//!   `TAIL_TO`] (bins with ≥ 5 counts); standard errors from the blocks.
+
+use crate::analysis::Options;
+use crate::analysis::{RunResult, for_each_snapshot, setup};
+use crate::cg::{contact_items, mean_normal_force};
+use crate::steady::block_se;
+use crate::tensor::{dot, to_cylindrical};
+
+pub const F_MAX: f64 = 6.0;
+pub const BIN: f64 = 0.1;
+pub const TAIL_FROM: f64 = 1.5;
+pub const TAIL_TO: f64 = 4.0;
+/// Default cone half-angle θ_c [deg] of the direction sets.
+pub const THETA_DEFAULT_DEG: f64 = 30.0;
+
+pub const SETS: [&str; 4] = ["all", "compressive", "tensile", "neutral"];
+pub const COMPONENTS: [&str; 2] = ["normal", "tangential"];
+
+/// Counts and moments of f* for one set and component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Histogram {
+    pub counts: Vec<f64>,
+    pub n: f64,
+    pub sum: f64,
+    pub sum_sq: f64,
+    pub weak: f64,
+    pub overflow: f64,
+}
+
+impl Default for Histogram {
+    fn default() -> Self {
+        Self {
+            counts: vec![0.0; (F_MAX / BIN).round() as usize],
+            n: 0.0,
+            sum: 0.0,
+            sum_sq: 0.0,
+            weak: 0.0,
+            overflow: 0.0,
+        }
+    }
+}
+
+impl Histogram {
+    pub fn add(&mut self, x: f64) {
+        self.n += 1.0;
+        self.sum += x;
+        self.sum_sq += x * x;
+        if x < 1.0 {
+            self.weak += 1.0;
+        }
+        let k = (x / BIN).floor();
+        if k >= 0.0 && (k as usize) < self.counts.len() {
+            self.counts[k as usize] += 1.0;
+        } else {
+            self.overflow += 1.0;
+        }
+    }
+
+    pub fn mean(&self) -> f64 {
+        self.sum / self.n
+    }
+
+    pub fn variance(&self) -> f64 {
+        self.sum_sq / self.n - self.mean().powi(2)
+    }
+
+    pub fn weak_fraction(&self) -> f64 {
+        self.weak / self.n
+    }
+
+    /// P(f*) of bin k and its Poisson error.
+    pub fn pdf(&self, k: usize) -> (f64, f64) {
+        let norm = self.n * BIN;
+        (self.counts[k] / norm, self.counts[k].sqrt() / norm)
+    }
+
+    /// Exponential tail slope β (P ∝ exp(−β f*)) over [TAIL_FROM, TAIL_TO]; NaN with fewer
+    /// than 3 usable bins.
+    pub fn tail_slope(&self) -> f64 {
+        let (mut sw, mut sx, mut sy, mut sxx, mut sxy, mut used) = (0.0, 0.0, 0.0, 0.0, 0.0, 0);
+        for (k, &c) in self.counts.iter().enumerate() {
+            let x = (k as f64 + 0.5) * BIN;
+            if !(TAIL_FROM..=TAIL_TO).contains(&x) || c < 5.0 {
+                continue;
+            }
+            // Weight 1/var(ln P) = count.
+            let (w, y) = (c, (c / (self.n * BIN)).ln());
+            sw += w;
+            sx += w * x;
+            sy += w * y;
+            sxx += w * x * x;
+            sxy += w * x * y;
+            used += 1;
+        }
+        if used < 3 {
+            return f64::NAN;
+        }
+        let det = sw * sxx - sx * sx;
+        -(sw * sxy - sx * sy) / det
+    }
+}
+
+/// Histograms per set × component, for one θ_c.
+pub type PdfSet = [[Histogram; 2]; 4];
+
+fn empty_set() -> PdfSet {
+    std::array::from_fn(|_| std::array::from_fn(|_| Histogram::default()))
+}
+
+/// PDFs of a run: the whole window and each block, for every θ_c asked for (the first is the
+/// main one).
+#[derive(Debug, Clone)]
+pub struct Pdfs {
+    pub thetas_deg: Vec<f64>,
+    /// [theta][..] whole window.
+    pub window: Vec<PdfSet>,
+    /// [block][theta][..].
+    pub blocks: Vec<Vec<PdfSet>>,
+}
+
+/// Third pass over the window: the band contacts into the histograms.
+pub fn compute(res: &RunResult, opts: &Options, thetas_deg: &[f64]) -> anyhow::Result<Pdfs> {
+    let (grid, _, _, statics) = setup(&res.index, opts)?;
+    let nb = res.blocks.len().max(1);
+    let mut blocks: Vec<Vec<PdfSet>> = (0..nb).map(|_| thetas_deg.iter().map(|_| empty_set()).collect()).collect();
+    let cos: Vec<f64> = thetas_deg.iter().map(|t| t.to_radians().cos()).collect();
+    let window = res.window;
+    for_each_snapshot(&res.index, &window, nb, |b, _states, contacts| {
+        let items = contact_items(&grid, &statics, contacts).map_err(anyhow::Error::msg)?;
+        let (mean_n, _) = mean_normal_force(&grid, &items);
+        // Mean |f_t| per bin, as for |f_n|.
+        let mut t_sum = vec![(0.0, 0.0); grid.len()];
+        for c in &items {
+            if let Some(k) = c.bin {
+                t_sum[k].0 += c.f_tangential_n;
+                t_sum[k].1 += 1.0;
+            }
+        }
+        for c in items.iter().filter(|c| !c.wall) {
+            let Some(k) = c.bin else { continue };
+            if !res.band[k] {
+                continue;
+            }
+            let f = &res.fields[k];
+            let n = to_cylindrical(c.contact_point_m, c.normal);
+            let fn_star = if mean_n[k] > 0.0 { c.f_normal_n / mean_n[k] } else { continue };
+            let mean_t = if t_sum[k].1 > 0.0 { t_sum[k].0 / t_sum[k].1 } else { 0.0 };
+            let ft_star = (mean_t > 0.0).then(|| c.f_tangential_n / mean_t);
+            let dirs = [f.compressive(), f.tensile(), f.neutral()];
+            for (t, &cos_t) in cos.iter().enumerate() {
+                let set = &mut blocks[b][t];
+                let mut add = |s: usize| {
+                    set[s][0].add(fn_star);
+                    if let Some(x) = ft_star {
+                        set[s][1].add(x);
+                    }
+                };
+                add(0);
+                for (d, e) in dirs.iter().enumerate() {
+                    if e.iter().all(|x| x.is_finite()) && dot(n, *e).abs() >= cos_t {
+                        add(d + 1);
+                    }
+                }
+            }
+        }
+        Ok(())
+    })?;
+    let mut total: Vec<PdfSet> = thetas_deg.iter().map(|_| empty_set()).collect();
+    for block in &blocks {
+        for (t, set) in block.iter().enumerate() {
+            for s in 0..4 {
+                for c in 0..2 {
+                    let (into, from) = (&mut total[t][s][c], &set[s][c]);
+                    for (a, b) in into.counts.iter_mut().zip(&from.counts) {
+                        *a += b;
+                    }
+                    into.n += from.n;
+                    into.sum += from.sum;
+                    into.sum_sq += from.sum_sq;
+                    into.weak += from.weak;
+                    into.overflow += from.overflow;
+                }
+            }
+        }
+    }
+    Ok(Pdfs { thetas_deg: thetas_deg.to_vec(), window: total, blocks })
+}
+
+type Summary = (&'static str, fn(&Histogram) -> f64);
+const SUMMARIES: [Summary; 5] = [
+    ("mean", Histogram::mean),
+    ("variance", Histogram::variance),
+    ("weak_fraction", Histogram::weak_fraction),
+    ("tail_slope", Histogram::tail_slope),
+    ("count", |h| h.n),
+];
+
+/// One row of the PDF table: set, component and the named numbers.
+pub type PdfRow = (String, String, Vec<(String, f64)>);
+
+/// Rows of the PDF table for the main θ_c: set, component, bin edges, count, P, error.
+pub fn pdf_rows(p: &Pdfs) -> Vec<PdfRow> {
+    let mut rows = Vec::new();
+    for (s, set) in SETS.iter().enumerate() {
+        for (c, comp) in COMPONENTS.iter().enumerate() {
+            let h = &p.window[0][s][c];
+            if h.n == 0.0 {
+                continue;
+            }
+            for k in 0..h.counts.len() {
+                let (pdf, se) = h.pdf(k);
+                rows.push((
+                    set.to_string(),
+                    comp.to_string(),
+                    vec![
+                        ("f_star_lo".to_owned(), k as f64 * BIN),
+                        ("f_star_hi".to_owned(), (k + 1) as f64 * BIN),
+                        ("f_star".to_owned(), (k as f64 + 0.5) * BIN),
+                        ("count".to_owned(), h.counts[k]),
+                        ("pdf".to_owned(), pdf),
+                        ("pdf_se".to_owned(), se),
+                    ],
+                ));
+            }
+        }
+    }
+    rows
+}
+
+/// Summary numbers with block errors: `{component}_{set}_{summary}` and `_se`, plus the
+/// compressive − tensile difference of the means, for θ_c index `t`.
+pub fn summary(p: &Pdfs, t: usize) -> Vec<(String, f64)> {
+    let mut out = Vec::new();
+    for (c, comp) in COMPONENTS.iter().enumerate() {
+        for (s, set) in SETS.iter().enumerate() {
+            for (name, q) in SUMMARIES {
+                let h = &p.window[t][s][c];
+                out.push((format!("{comp}_{set}_{name}"), if h.n > 0.0 { q(h) } else { f64::NAN }));
+                if name != "count" {
+                    let blocks: Vec<f64> =
+                        p.blocks.iter().map(|b| if b[t][s][c].n > 0.0 { q(&b[t][s][c]) } else { f64::NAN }).collect();
+                    out.push((format!("{comp}_{set}_{name}_se"), block_se(&blocks)));
+                }
+            }
+        }
+        let diff = |set: &PdfSet| set[1][c].mean() - set[2][c].mean();
+        out.push((format!("{comp}_compressive_minus_tensile"), diff(&p.window[t])));
+        let blocks: Vec<f64> = p.blocks.iter().map(|b| diff(&b[t])).collect();
+        out.push((format!("{comp}_compressive_minus_tensile_se"), block_se(&blocks)));
+    }
+    out
+}
