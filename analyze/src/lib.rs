@@ -6,6 +6,7 @@ pub mod band;
 pub mod cg;
 pub mod export;
 pub mod fields;
+pub mod figures;
 pub mod grid;
 pub mod info;
 pub mod load;

@@ -158,6 +158,20 @@ enum Command {
     },
     /// Write particle states or contacts of chosen snapshots to CSV or Parquet (one row per
     /// particle or contact and snapshot; vector columns split into _x, _y, _z with units).
+    /// The paper's figures from the logs of a sweep (or of one run): PNG and SVG of Figs. 2-8
+    /// (sub-network deviators against p, s_D and F_dev against mu_p, force PDFs overall and
+    /// along the strain-rate eigendirections, log-linear insets) and an omega/Omega map of the
+    /// (r, z) bins for every mu_p. Text uses the bundled DejaVu Sans (no system fonts).
+    Figures {
+        /// Logs (grouped by mu_p as for `sweep`).
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+    },
     Export {
         /// Log file (MCAP).
         log: PathBuf,
@@ -275,6 +289,18 @@ fn real_main() -> anyhow::Result<()> {
             std::fs::write(out.join("sweep.txt"), &text)?;
             print!("{table}");
             eprintln!("analyze: wrote {}/sweep.csv, sweep.parquet, sweep.txt", out.display());
+        }
+        Command::Figures { logs, out, analysis } => {
+            let opts = analysis.options()?;
+            let mut runs = Vec::new();
+            for res in sweep::sweep(&logs, &opts)? {
+                let pdfs = shearcell_analyze::pdf::compute(&res, &opts, &thetas(analysis.theta_c))?;
+                let mut row = sweep::sweep_row(&res);
+                row.extend(shearcell_analyze::pdf::summary(&pdfs, 0));
+                runs.push(shearcell_analyze::figures::RunFigures { res, pdfs, row });
+            }
+            let files = shearcell_analyze::figures::draw_all(&runs, &out)?;
+            eprintln!("analyze: wrote {} figure files to {}", files.len(), out.display());
         }
         Command::Export { log, what, snapshots, out, format } => {
             let format = match format {

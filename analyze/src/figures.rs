@@ -1,0 +1,452 @@
+//! `analyze figures`: PNG and SVG counterparts of the paper's Figs. 2–8 and a map of ω(r, z)/Ω
+//! per run, drawn with plotters and the bundled DejaVu Sans (no system fonts needed).
+//!
+//! - fig2a/fig2b: σ_dev and F_dev of the weak and strong sub-networks (and the whole) against p,
+//!   one point per band bin, colour = μ_p;
+//! - fig3a/fig3b: s_D and F_dev against μ_p for all/weak/strong, with block standard errors
+//!   (μ_p = 0 is drawn at 10⁻³ on the logarithmic axis);
+//! - fig4, fig5, fig6: P(f_n*) overall, P(f_n*) along the compressive direction, P(f_t*)
+//!   overall, one line per μ_p, log-linear inset;
+//! - fig7, fig8: P(f_n*) and P(f_t*) along the compressive (red) and tensile (blue) directions
+//!   and overall (green), one panel per μ_p;
+//! - band-map-mu-X: ω/Ω in the (r, z) bins with the fitted R_c(z) and the band bins outlined.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use anyhow::Context;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::analysis::RunResult;
+use crate::cg::{ALL, STRONG, WEAK};
+use crate::pdf::{BIN, Histogram, Pdfs};
+
+/// Everything drawn for one μ_p.
+#[derive(Debug)]
+pub struct RunFigures {
+    pub res: RunResult,
+    pub pdfs: Pdfs,
+    /// The sweep row (`sweep::sweep_row` + PDF summaries).
+    pub row: Vec<(String, f64)>,
+}
+
+impl RunFigures {
+    fn get(&self, name: &str) -> f64 {
+        self.row.iter().find(|(k, _)| k == name).map_or(f64::NAN, |(_, v)| *v)
+    }
+}
+
+const FONT: &str = "sans-serif";
+static REGISTER: Once = Once::new();
+
+/// Registers the bundled DejaVu Sans as the `sans-serif` family (once per process).
+pub fn register_font() {
+    REGISTER.call_once(|| {
+        // The bytes are a valid TrueType font shipped with the `dejavu` crate.
+        if plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_err() {
+            eprintln!("analyze: the bundled font could not be registered; figures will have no text");
+        }
+    });
+}
+
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+fn colour(k: usize) -> RGBColor {
+    PALETTE[k % PALETTE.len()]
+}
+
+fn mu_label(mu: f64) -> String {
+    format!("μp = {mu}")
+}
+
+type Res = anyhow::Result<()>;
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("drawing: {e:?}")
+}
+
+/// Range of finite values with a margin; (0, 1) when empty.
+fn range(values: impl Iterator<Item = f64>, from_zero: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if from_zero {
+        lo = lo.min(0.0);
+    }
+    let pad = 0.05 * (hi - lo).max(1e-12 * hi.abs().max(1e-300));
+    (lo - if from_zero && lo == 0.0 { 0.0 } else { pad }, hi + pad)
+}
+
+/// Band bins of a run: (p, value) for `q`.
+fn band_points(r: &RunResult, q: impl Fn(&crate::fields::BinFields) -> f64) -> Vec<(f64, f64)> {
+    r.fields
+        .iter()
+        .zip(&r.band)
+        .filter(|(_, b)| **b)
+        .map(|(f, _)| (f.net[ALL].p_pa, q(f)))
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect()
+}
+
+fn fig2<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[RunFigures], fabric: bool) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let q = |net: usize| move |f: &crate::fields::BinFields| if fabric { f.net[net].f_dev } else { f.net[net].sigma_dev_pa };
+    let all: Vec<(f64, f64)> =
+        runs.iter().flat_map(|r| [ALL, WEAK, STRONG].into_iter().flat_map(move |n| band_points(&r.res, q(n)))).collect();
+    let (x0, x1) = range(all.iter().map(|p| p.0), true);
+    let (y0, y1) = range(all.iter().map(|p| p.1), true);
+    let (title, ylab) = if fabric {
+        ("Fig. 2(b): deviatoric fabric of the sub-networks (band bins)", "F_dev [1]")
+    } else {
+        ("Fig. 2(a): deviatoric stress of the sub-networks (band bins)", "σ_dev [Pa]")
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc("pressure p [Pa]").y_desc(ylab).label_style((FONT, 14)).draw().map_err(err)?;
+    for (k, r) in runs.iter().enumerate() {
+        let c = colour(k);
+        let strong = band_points(&r.res, q(STRONG));
+        chart
+            .draw_series(strong.iter().map(|&(x, y)| Circle::new((x, y), 4, c.filled())))
+            .map_err(err)?
+            .label(format!("{} strong (●), weak (△), all (+)", mu_label(r.res.index.mu)))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+        let weak = band_points(&r.res, q(WEAK));
+        chart.draw_series(weak.iter().map(|&(x, y)| TriangleMarker::new((x, y), 5, c.stroke_width(1)))).map_err(err)?;
+        let whole = band_points(&r.res, q(ALL));
+        chart.draw_series(whole.iter().map(|&(x, y)| Cross::new((x, y), 4, c.stroke_width(1)))).map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// μ_p on the log axis (0 drawn at 1e-3).
+fn mu_x(mu: f64) -> f64 {
+    mu.max(1e-3)
+}
+
+fn fig3<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[RunFigures], fabric: bool) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let names: [(&str, &str); 3] = if fabric {
+        [("f_dev", "all"), ("f_dev_strong", "strong"), ("f_dev_weak", "weak")]
+    } else {
+        [("mu_macro", "all"), ("s_d_strong", "strong"), ("s_d_weak", "weak")]
+    };
+    let vals = runs.iter().flat_map(|r| names.iter().map(move |(n, _)| r.get(n) + r.get(&format!("{n}_se")).max(0.0)));
+    let (_, y1) = range(vals, true);
+    let (title, ylab) = if fabric {
+        ("Fig. 3(b): F_dev against particle friction", "F_dev [1]")
+    } else {
+        ("Fig. 3(a): s_D = σ_dev/p against particle friction", "s_D [1]")
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((5e-4..2.0f64).log_scale(), 0.0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("particle friction μp (μp = 0 drawn at 0.001)")
+        .y_desc(ylab)
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(err)?;
+    for (k, (name, label)) in names.iter().enumerate() {
+        let c = [BLACK, RED, BLUE][k];
+        let pts: Vec<(f64, f64, f64)> = runs
+            .iter()
+            .map(|r| (mu_x(r.res.index.mu), r.get(name), r.get(&format!("{name}_se"))))
+            .filter(|p| p.1.is_finite())
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(2)))
+            .map_err(err)?
+            .label(*label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
+        chart
+            .draw_series(pts.iter().filter(|p| p.2.is_finite()).map(|p| {
+                ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.stroke_width(1), 8)
+            }))
+            .map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn pdf_points(h: &Histogram) -> Vec<(f64, f64)> {
+    (0..h.counts.len()).filter(|&k| h.counts[k] > 0.0).map(|k| ((k as f64 + 0.5) * BIN, h.pdf(k).0)).collect()
+}
+
+/// One PDF chart (linear) with a log-linear inset, lines given as (label, colour, histogram).
+fn pdf_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, xlab: &str, lines: &[(String, RGBColor, &Histogram)]) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    let pts: Vec<Vec<(f64, f64)>> = lines.iter().map(|l| pdf_points(l.2)).collect();
+    let (_, y1) = range(pts.iter().flatten().map(|p| p.1), true);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..4.0f64, 0.0..y1)
+        .map_err(err)?;
+    chart.configure_mesh().x_desc(xlab).y_desc("P(f*)").label_style((FONT, 13)).draw().map_err(err)?;
+    for (l, p) in lines.iter().zip(&pts) {
+        let c = l.1;
+        chart
+            .draw_series(LineSeries::new(p.iter().copied(), c.stroke_width(2)))
+            .map_err(err)?
+            .label(l.0.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperMiddle)
+        .label_font((FONT, 12))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    // Log-linear inset in the upper right quarter.
+    let (w, h) = area.dim_in_pixel();
+    let inset = area.clone().shrink(((w as f64 * 0.55) as u32, (h as f64 * 0.30) as u32), ((w as f64 * 0.42) as u32, (h as f64 * 0.42) as u32));
+    inset.fill(&WHITE).map_err(err)?;
+    let ymin = pts.iter().flatten().map(|p| p.1).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
+    let ymin = if ymin.is_finite() { ymin.max(y1 * 1e-6) } else { 1e-4 };
+    let mut c2 = ChartBuilder::on(&inset)
+        .margin(4)
+        .x_label_area_size(25)
+        .y_label_area_size(45)
+        .build_cartesian_2d(0.0..6.0f64, (ymin * 0.5..y1 * 1.5).log_scale())
+        .map_err(err)?;
+    c2.configure_mesh().label_style((FONT, 11)).y_labels(4).x_labels(4).draw().map_err(err)?;
+    for (l, p) in lines.iter().zip(&pts) {
+        c2.draw_series(LineSeries::new(p.iter().copied().filter(|q| q.1 > 0.0), l.1.stroke_width(1))).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Which PDF figure: (set index, component index).
+fn fig_pdf<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[RunFigures], set: usize, comp: usize, title: &str) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let lines: Vec<(String, RGBColor, &Histogram)> = runs
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.pdfs.window[0][set][comp].n > 0.0)
+        .map(|(k, r)| (mu_label(r.res.index.mu), colour(k), &r.pdfs.window[0][set][comp]))
+        .collect();
+    let xlab = if comp == 0 { "f_n* = f_n / <f_n>" } else { "f_t* = f_t / <f_t>" };
+    pdf_chart(root, title, xlab, &lines)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn fig_directions<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[RunFigures], comp: usize, title: &str) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let shown: Vec<&RunFigures> = runs.iter().filter(|r| r.pdfs.window[0][0][comp].n > 0.0).collect();
+    let (title_area, body) = root.split_vertically(36);
+    title_area.titled(title, (FONT, 20)).map_err(err)?;
+    if shown.is_empty() {
+        body.draw_text("no contacts with this force component", &(FONT, 16).into_text_style(&body), (20, 20)).map_err(err)?;
+        root.present().map_err(err)?;
+        return Ok(());
+    }
+    let cols = shown.len().min(3);
+    let rows = shown.len().div_ceil(cols);
+    let panels = body.split_evenly((rows, cols));
+    for (r, panel) in shown.iter().zip(panels.iter()) {
+        let w = &r.pdfs.window[0];
+        let lines = vec![
+            ("compressive".to_owned(), RED, &w[1][comp]),
+            ("tensile".to_owned(), BLUE, &w[2][comp]),
+            ("overall".to_owned(), GREEN, &w[0][comp]),
+        ];
+        let xlab = if comp == 0 { "f_n*" } else { "f_t*" };
+        pdf_chart(panel, &mu_label(r.res.index.mu), xlab, &lines)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Viridis-like colour map on [0, 1].
+fn colour_map(x: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 5] = [
+        (0.0, [68.0, 1.0, 84.0]),
+        (0.25, [59.0, 82.0, 139.0]),
+        (0.5, [33.0, 145.0, 140.0]),
+        (0.75, [94.0, 201.0, 98.0]),
+        (1.0, [253.0, 231.0, 37.0]),
+    ];
+    let x = x.clamp(0.0, 1.0);
+    let k = STOPS.windows(2).position(|w| x <= w[1].0).unwrap_or(3);
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    let t = (x - a.0) / (b.0 - a.0);
+    let c: [u8; 3] = std::array::from_fn(|i| (a.1[i] + t * (b.1[i] - a.1[i])).round() as u8);
+    RGBColor(c[0], c[1], c[2])
+}
+
+fn band_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunFigures) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let r = &run.res;
+    let g = &r.grid;
+    let mm = 1e3;
+    let (main, bar) = root.split_horizontally(root.dim_in_pixel().0 - 110);
+    let (r0, r1) = (g.r0 * mm, (g.r0 + g.nr as f64 * g.dr) * mm);
+    let (z0, z1) = (g.z0 * mm, (g.z0 + g.nz as f64 * g.dz) * mm);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(format!("ω/Ω in the (r, z) bins, {}; R_c(z) (white), band bins outlined", mu_label(r.index.mu)), (FONT, 18))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(r0..r1, z0..z1)
+        .map_err(err)?;
+    chart.configure_mesh().disable_mesh().x_desc("r [mm]").y_desc("z [mm]").label_style((FONT, 14)).draw().map_err(err)?;
+    chart
+        .draw_series(r.fields.iter().filter(|f| f.filled && f.omega_over_drive.is_finite()).map(|f| {
+            let (i, k) = g.ik(f.bin);
+            let (a, b) = ((g.r0 + i as f64 * g.dr) * mm, (g.z0 + k as f64 * g.dz) * mm);
+            Rectangle::new([(a, b), (a + g.dr * mm, b + g.dz * mm)], colour_map(f.omega_over_drive).filled())
+        }))
+        .map_err(err)?;
+    chart
+        .draw_series(r.fields.iter().filter(|f| r.band[f.bin]).map(|f| {
+            let (i, k) = g.ik(f.bin);
+            let (a, b) = ((g.r0 + i as f64 * g.dr) * mm, (g.z0 + k as f64 * g.dz) * mm);
+            Rectangle::new([(a, b), (a + g.dr * mm, b + g.dz * mm)], BLACK.stroke_width(2))
+        }))
+        .map_err(err)?;
+    let centres: Vec<(f64, f64)> =
+        (0..g.nz).filter_map(|k| r.fits[k].map(|f| (f.r_c_m * mm, g.z_center(k) * mm))).collect();
+    chart.draw_series(LineSeries::new(centres.iter().copied(), WHITE.stroke_width(2))).map_err(err)?;
+    chart.draw_series(centres.iter().map(|&p| Circle::new(p, 4, WHITE.filled()))).map_err(err)?;
+    // Colour bar.
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(50)
+        .margin_bottom(57)
+        .margin_right(10)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..1.0f64, 0.0..1.0f64)
+        .map_err(err)?;
+    cb.configure_mesh().disable_mesh().disable_x_axis().y_desc("ω/Ω").label_style((FONT, 13)).draw().map_err(err)?;
+    cb.draw_series((0..100).map(|k| {
+        let y = k as f64 / 100.0;
+        Rectangle::new([(0.0, y), (1.0, y + 0.01)], colour_map(y + 0.005).filled())
+    }))
+    .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Renders `draw` into NAME.png and NAME.svg under `dir`.
+macro_rules! both {
+    ($dir:expr, $name:expr, $size:expr, $out:expr, |$root:ident| $body:expr) => {{
+        let png: PathBuf = $dir.join(format!("{}.png", $name));
+        let svg: PathBuf = $dir.join(format!("{}.svg", $name));
+        {
+            let $root = BitMapBackend::new(&png, $size).into_drawing_area();
+            $body.with_context(|| format!("drawing {}", png.display()))?;
+        }
+        {
+            let $root = SVGBackend::new(&svg, $size).into_drawing_area();
+            $body.with_context(|| format!("drawing {}", svg.display()))?;
+        }
+        $out.push(png);
+        $out.push(svg);
+    }};
+}
+
+/// Draws every figure into `dir`; returns the files written.
+pub fn draw_all(runs: &[RunFigures], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    register_font();
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut out = Vec::new();
+    let size = (900u32, 640u32);
+    both!(dir, "fig2a-sigma-dev-vs-p", size, out, |root| fig2(&root, runs, false));
+    both!(dir, "fig2b-fabric-dev-vs-p", size, out, |root| fig2(&root, runs, true));
+    both!(dir, "fig3a-s-d-vs-mu", size, out, |root| fig3(&root, runs, false));
+    both!(dir, "fig3b-fabric-dev-vs-mu", size, out, |root| fig3(&root, runs, true));
+    both!(dir, "fig4-pdf-normal", size, out, |root| fig_pdf(&root, runs, 0, 0, "Fig. 4: P(f_n*) of the band contacts"));
+    both!(dir, "fig5-pdf-normal-compressive", size, out, |root| fig_pdf(
+        &root,
+        runs,
+        1,
+        0,
+        "Fig. 5: P(f_n*) along the compressive direction"
+    ));
+    both!(dir, "fig6-pdf-tangential", size, out, |root| fig_pdf(&root, runs, 0, 1, "Fig. 6: P(f_t*) of the band contacts"));
+    let big = (1200u32, 800u32);
+    both!(dir, "fig7-pdf-normal-directions", big, out, |root| fig_directions(
+        &root,
+        runs,
+        0,
+        "Fig. 7: P(f_n*) compressive (red), tensile (blue), overall (green)"
+    ));
+    both!(dir, "fig8-pdf-tangential-directions", big, out, |root| fig_directions(
+        &root,
+        runs,
+        1,
+        "Fig. 8: P(f_t*) compressive (red), tensile (blue), overall (green)"
+    ));
+    for r in runs {
+        let name = format!("band-map-mu-{}", r.res.index.mu);
+        both!(dir, name, (900u32, 520u32), out, |root| band_map(&root, r));
+    }
+    Ok(out)
+}
