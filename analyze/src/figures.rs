@@ -110,9 +110,13 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
-    let q = |net: usize| move |f: &crate::fields::BinFields| if fabric { f.net[net].f_dev } else { f.net[net].sigma_dev_pa };
-    let all: Vec<(f64, f64)> =
-        runs.iter().flat_map(|r| [ALL, WEAK, STRONG].into_iter().flat_map(move |n| band_points(&r.res, q(n)))).collect();
+    let q = |net: usize| {
+        move |f: &crate::fields::BinFields| if fabric { f.net[net].f_dev } else { f.net[net].sigma_dev_pa }
+    };
+    let all: Vec<(f64, f64)> = runs
+        .iter()
+        .flat_map(|r| [ALL, WEAK, STRONG].into_iter().flat_map(move |n| band_points(&r.res, q(n))))
+        .collect();
     let (x0, x1) = range(all.iter().map(|p| p.0), true);
     let (y0, y1) = range(all.iter().map(|p| p.1), true);
     let (title, ylab) = if fabric {
@@ -203,9 +207,11 @@ where
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
         chart
-            .draw_series(pts.iter().filter(|p| p.2.is_finite()).map(|p| {
-                ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.stroke_width(1), 8)
-            }))
+            .draw_series(
+                pts.iter()
+                    .filter(|p| p.2.is_finite())
+                    .map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, c.stroke_width(1), 8)),
+            )
             .map_err(err)?;
     }
     chart
@@ -225,7 +231,12 @@ fn pdf_points(h: &Histogram) -> Vec<(f64, f64)> {
 }
 
 /// One PDF chart (linear) with a log-linear inset, lines given as (label, colour, histogram).
-fn pdf_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, xlab: &str, lines: &[(String, RGBColor, &Histogram)]) -> Res
+fn pdf_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    xlab: &str,
+    lines: &[(String, RGBColor, &Histogram)],
+) -> Res
 where
     DB::ErrorType: 'static,
 {
@@ -257,7 +268,10 @@ where
         .map_err(err)?;
     // Log-linear inset in the upper right quarter.
     let (w, h) = area.dim_in_pixel();
-    let inset = area.clone().shrink(((w as f64 * 0.55) as u32, (h as f64 * 0.30) as u32), ((w as f64 * 0.42) as u32, (h as f64 * 0.42) as u32));
+    let inset = area.clone().shrink(
+        ((w as f64 * 0.55) as u32, (h as f64 * 0.30) as u32),
+        ((w as f64 * 0.42) as u32, (h as f64 * 0.42) as u32),
+    );
     inset.fill(&WHITE).map_err(err)?;
     let ymin = pts.iter().flatten().map(|p| p.1).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
     let ymin = if ymin.is_finite() { ymin.max(y1 * 1e-6) } else { 1e-4 };
@@ -275,7 +289,13 @@ where
 }
 
 /// Which PDF figure: (set index, component index).
-fn fig_pdf<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[RunFigures], set: usize, comp: usize, title: &str) -> Res
+fn fig_pdf<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    runs: &[RunFigures],
+    set: usize,
+    comp: usize,
+    title: &str,
+) -> Res
 where
     DB::ErrorType: 'static,
 {
@@ -292,7 +312,12 @@ where
     Ok(())
 }
 
-fn fig_directions<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[RunFigures], comp: usize, title: &str) -> Res
+fn fig_directions<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    runs: &[RunFigures],
+    comp: usize,
+    title: &str,
+) -> Res
 where
     DB::ErrorType: 'static,
 {
@@ -301,7 +326,8 @@ where
     let (title_area, body) = root.split_vertically(36);
     title_area.titled(title, (FONT, 20)).map_err(err)?;
     if shown.is_empty() {
-        body.draw_text("no contacts with this force component", &(FONT, 16).into_text_style(&body), (20, 20)).map_err(err)?;
+        body.draw_text("no contacts with this force component", &(FONT, 16).into_text_style(&body), (20, 20))
+            .map_err(err)?;
         root.present().map_err(err)?;
         return Ok(());
     }
@@ -351,13 +377,23 @@ where
     let (r0, r1) = (g.r0 * mm, (g.r0 + g.nr as f64 * g.dr) * mm);
     let (z0, z1) = (g.z0 * mm, (g.z0 + g.nz as f64 * g.dz) * mm);
     let mut chart = ChartBuilder::on(&main)
-        .caption(format!("ω/Ω in the (r, z) bins, {}; R_c(z) (white), band bins outlined", mu_label(r.index.mu)), (FONT, 18))
+        .caption(
+            format!("ω/Ω in the (r, z) bins, {}; R_c(z) (white), band bins outlined", mu_label(r.index.mu)),
+            (FONT, 18),
+        )
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(55)
         .build_cartesian_2d(r0..r1, z0..z1)
         .map_err(err)?;
-    chart.configure_mesh().disable_mesh().x_desc("r [mm]").y_desc("z [mm]").label_style((FONT, 14)).draw().map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("r [mm]")
+        .y_desc("z [mm]")
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(err)?;
     chart
         .draw_series(r.fields.iter().filter(|f| f.filled && f.omega_over_drive.is_finite()).map(|f| {
             let (i, k) = g.ik(f.bin);
@@ -430,7 +466,13 @@ pub fn draw_all(runs: &[RunFigures], dir: &Path) -> anyhow::Result<Vec<PathBuf>>
         0,
         "Fig. 5: P(f_n*) along the compressive direction"
     ));
-    both!(dir, "fig6-pdf-tangential", size, out, |root| fig_pdf(&root, runs, 0, 1, "Fig. 6: P(f_t*) of the band contacts"));
+    both!(dir, "fig6-pdf-tangential", size, out, |root| fig_pdf(
+        &root,
+        runs,
+        0,
+        1,
+        "Fig. 6: P(f_t*) of the band contacts"
+    ));
     let big = (1200u32, 800u32);
     both!(dir, "fig7-pdf-normal-directions", big, out, |root| fig_directions(
         &root,

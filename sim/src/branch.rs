@@ -69,8 +69,14 @@ pub fn parent_spec(parent: &Parent) -> Result<SceneSpec, BranchError> {
 }
 
 /// Keys `--set` understands.
-pub const SETTABLE: [&str; 5] =
-    ["contact.mu", "split_bottom.shear_time", "split_bottom.rotation_hz", "time.end", "output.states_every"];
+pub const SETTABLE: [&str; 6] = [
+    "contact.mu",
+    "split_bottom.shear_time",
+    "split_bottom.rotation_hz",
+    "time.end",
+    "output.states_every",
+    "output.contacts_every",
+];
 
 fn parse_non_negative(key: &str, value: &str) -> Result<f64, BranchError> {
     let v: f64 = value.parse().map_err(|_| BranchError::Set(format!("{key}={value}: `{value}` is not a number")))?;
@@ -101,6 +107,7 @@ pub fn apply_set(spec: &mut SceneSpec, assignment: &str) -> Result<(String, Stri
         }
         "time.end" => std::mem::replace(&mut spec.end_time, v),
         "output.states_every" => std::mem::replace(&mut spec.output.states_every, v),
+        "output.contacts_every" => std::mem::replace(&mut spec.output.contacts_every, v),
         _ => return Err(BranchError::Set(format!("unknown key `{key}`; settable: {}", SETTABLE.join(", ")))),
     };
     if key == "contact.mu" && v > 0.0 && spec.contact.kt == 0.0 {

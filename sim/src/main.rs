@@ -54,7 +54,8 @@ struct RunArgs {
     #[arg(long, value_name = "LOG", conflicts_with = "scene")]
     from: Option<PathBuf>,
     /// With --from: change a parameter, KEY=VALUE (repeatable). Keys: contact.mu,
-    /// split_bottom.shear_time, split_bottom.rotation_hz, time.end, output.states_every.
+    /// split_bottom.shear_time, split_bottom.rotation_hz, time.end, output.states_every,
+    /// output.contacts_every.
     #[arg(long, value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Output log (MCAP). Refuses to overwrite an existing file unless --force.

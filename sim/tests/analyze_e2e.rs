@@ -1,0 +1,103 @@
+//! End to end: the demo cell prepared and sheared at two friction coefficients by the `sim`
+//! binary, then the sweep table, the PDFs and the figures from its logs.
+
+use std::path::Path;
+use std::process::Command;
+
+use shearcell_analyze::analysis::Options;
+use shearcell_analyze::figures::{RunFigures, draw_all};
+use shearcell_analyze::{pdf, sweep, tables};
+
+fn sim(args: &[&str]) {
+    let o = Command::new(env!("CARGO_BIN_EXE_sim")).args(args).arg("--quiet").output().unwrap();
+    assert!(o.status.success(), "sim {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// A PNG of the expected size with drawn content: more than 3 % of its pixels not white, and
+/// more than 20 distinct colours.
+fn check_png(path: &Path, size: (u32, u32)) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8();
+    assert_eq!(img.dimensions(), size, "{}", path.display());
+    let drawn = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    let colours: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    let frac = drawn as f64 / (size.0 * size.1) as f64;
+    assert!(frac > 0.03 && colours.len() > 20, "{}: {frac:.3} drawn, {} colours", path.display(), colours.len());
+}
+
+#[test]
+fn demo_logs_to_sweep_table_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    sim(&["--preset", "demo", "--prepare-only", "--out", &p("prepared.mcap")]);
+    for mu in ["0", "0.5"] {
+        let out = p(&format!("mu-{mu}.mcap"));
+        let set_mu = format!("contact.mu={mu}");
+        sim(&[
+            "--from",
+            &p("prepared.mcap"),
+            "--set",
+            &set_mu,
+            "--set",
+            "split_bottom.shear_time=0.3",
+            "--set",
+            "output.contacts_every=0.02",
+            "--set",
+            "output.states_every=0.02",
+            "--out",
+            &out,
+        ]);
+    }
+    let logs = vec![dir.path().join("mu-0.5.mcap"), dir.path().join("mu-0.mcap")];
+    // The band needs a few tenths of a second to form: average over the last 0.2 s.
+    let t_shear = shearcell_analyze::analysis::index_run(&logs[..1]).unwrap().shear_start_s;
+    let opts = Options { from_time_s: Some(t_shear + 0.1), ..Options::default() };
+    let results = sweep::sweep(&logs, &opts).unwrap();
+    assert_eq!(results.iter().map(|r| r.index.mu).collect::<Vec<_>>(), [0.0, 0.5]);
+    let mut runs = Vec::new();
+    for res in results {
+        assert!(res.window.snapshots >= 8, "{} snapshots", res.window.snapshots);
+        let pdfs = pdf::compute(&res, &opts, &[30.0]).unwrap();
+        let mut row = sweep::sweep_row(&res);
+        row.extend(pdf::summary(&pdfs, 0));
+        runs.push(RunFigures { res, pdfs, row });
+    }
+    let rows: Vec<_> = runs.iter().map(|r| r.row.clone()).collect();
+    let get = |k: usize, name: &str| rows[k].iter().find(|(n, _)| n == name).unwrap().1;
+    for k in 0..2 {
+        // A band was found and the band averages are physical numbers.
+        assert!(get(k, "band_bins") >= 3.0, "row {k}: {} band bins", get(k, "band_bins"));
+        let mu_macro = get(k, "mu_macro");
+        assert!(mu_macro > 0.02 && mu_macro < 1.0, "row {k}: mu_macro {mu_macro}");
+        assert!(get(k, "s_d_strong") > get(k, "s_d_weak"), "row {k}: the strong network carries more of s_D");
+        let phi = get(k, "packing_fraction");
+        assert!(phi > 0.5 && phi < 0.74, "row {k}: packing fraction {phi}");
+        assert!(get(k, "coordination") > 2.0 && get(k, "f_v") > 0.3);
+        assert!(get(k, "r_c_surface_m") > 0.02 && get(k, "r_c_surface_m") < 0.055);
+        assert!(get(k, "mu_macro_se").is_finite() && get(k, "normal_all_count") > 1000.0);
+    }
+    // Friction raises the macroscopic friction.
+    assert!(get(1, "mu_macro") > get(0, "mu_macro"), "{} vs {}", get(1, "mu_macro"), get(0, "mu_macro"));
+    let mut df = tables::frame_of(&rows).unwrap();
+    let [csv, parquet] = tables::write_both(&mut df, dir.path(), "sweep").unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 3, "header and two rows");
+    assert!(text.starts_with("mu_p,snapshots,") && std::fs::metadata(&parquet).unwrap().len() > 1000);
+    let files = draw_all(&runs, &dir.path().join("figures")).unwrap();
+    assert_eq!(files.len(), 2 * (9 + 2));
+    for f in &files {
+        let name = f.file_name().unwrap().to_str().unwrap();
+        if name.ends_with(".png") {
+            let size = if name.starts_with("fig7") || name.starts_with("fig8") {
+                (1200, 800)
+            } else if name.starts_with("band-map") {
+                (900, 520)
+            } else {
+                (900, 640)
+            };
+            check_png(f, size);
+        } else {
+            let svg = std::fs::read_to_string(f).unwrap();
+            assert!(svg.starts_with("<svg") && svg.contains("<text") && svg.len() > 5000, "{name}");
+        }
+    }
+}
