@@ -69,13 +69,14 @@ pub fn parent_spec(parent: &Parent) -> Result<SceneSpec, BranchError> {
 }
 
 /// Keys `--set` understands.
-pub const SETTABLE: [&str; 6] = [
+pub const SETTABLE: [&str; 7] = [
     "contact.mu",
     "split_bottom.shear_time",
     "split_bottom.rotation_hz",
     "time.end",
     "output.states_every",
     "output.contacts_every",
+    "time.dt_over_tc",
 ];
 
 fn parse_non_negative(key: &str, value: &str) -> Result<f64, BranchError> {
@@ -108,6 +109,16 @@ pub fn apply_set(spec: &mut SceneSpec, assignment: &str) -> Result<(String, Stri
         "time.end" => std::mem::replace(&mut spec.end_time, v),
         "output.states_every" => std::mem::replace(&mut spec.output.states_every, v),
         "output.contacts_every" => std::mem::replace(&mut spec.output.contacts_every, v),
+        "time.dt_over_tc" => {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(BranchError::Set(format!("{key}={value}: must be in (0, 1]")));
+            }
+            match std::mem::replace(&mut spec.time_step, crate::config::TimeStep::FractionOfContactDuration(v)) {
+                crate::config::TimeStep::FractionOfContactDuration(old) => old,
+                // The parent gave dt in seconds: no old ratio to record.
+                crate::config::TimeStep::Absolute(_) => f64::NAN,
+            }
+        }
         _ => return Err(BranchError::Set(format!("unknown key `{key}`; settable: {}", SETTABLE.join(", ")))),
     };
     if key == "contact.mu" && v > 0.0 && spec.contact.kt == 0.0 {
@@ -130,5 +141,12 @@ mod tests {
         assert!(apply_set(&mut spec, "contact.mu=-1").unwrap_err().to_string().contains(">= 0"));
         assert!(apply_set(&mut spec, "contact.kn=5").unwrap_err().to_string().contains("unknown key `contact.kn`"));
         assert!(apply_set(&mut spec, "mu").unwrap_err().to_string().contains("KEY=VALUE"));
+        let (_, old, _) = apply_set(&mut spec, "time.dt_over_tc=0.005").unwrap();
+        assert_eq!(old, "0.02");
+        assert!(matches!(spec.time_step, crate::config::TimeStep::FractionOfContactDuration(f) if f == 0.005));
+        assert!(apply_set(&mut spec, "time.dt_over_tc=2").unwrap_err().to_string().contains("(0, 1]"));
+        let (_, old, _) = apply_set(&mut spec, "output.contacts_every=0.02").unwrap();
+        assert_eq!(old, "0.1");
+        assert_eq!(spec.output.contacts_every, 0.02);
     }
 }

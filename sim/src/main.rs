@@ -55,7 +55,7 @@ struct RunArgs {
     from: Option<PathBuf>,
     /// With --from: change a parameter, KEY=VALUE (repeatable). Keys: contact.mu,
     /// split_bottom.shear_time, split_bottom.rotation_hz, time.end, output.states_every,
-    /// output.contacts_every.
+    /// output.contacts_every, time.dt_over_tc.
     #[arg(long, value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Output log (MCAP). Refuses to overwrite an existing file unless --force.

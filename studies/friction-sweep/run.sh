@@ -51,3 +51,17 @@ if [ -z "${SKIP_SIM:-}" ]; then
     log "mu=$mu done in $(( $(date +%s) - t0 )) s"
   done
 fi
+
+# Analysis: the sweep table (band averages, PDF summaries) and the figures. Extra analyze
+# options (e.g. --from-time, --dr) can be passed in ANALYZE_ARGS.
+out=${OUT:-results/friction-sweep}
+mkdir -p "$out"
+cargo build --bin analyze
+logs=$(ls "$runs"/mu-*.mcap | sort -V)
+t0=$(date +%s)
+# shellcheck disable=SC2086
+./target/debug/analyze sweep $logs --out "$out" ${ANALYZE_ARGS:-} | tee "$out/sweep-printed.txt"
+# shellcheck disable=SC2086
+./target/debug/analyze figures $logs --out "$out/figures" ${ANALYZE_ARGS:-}
+log "analysis done in $(( $(date +%s) - t0 )) s -> $out"
+cp "$runs/timings.log" "$out/timings.log"
