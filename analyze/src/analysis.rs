@@ -66,6 +66,11 @@ pub struct RunIndex {
     pub snapshots: Vec<(u64, f64)>,
     /// (time [s], kinetic energy [J], contacts) after shearing started.
     pub diagnostics: Vec<(f64, f64, f64)>,
+    /// Energy audit after shearing started: (time [s], residual [J], |W_gravity| + |W_walls| +
+    /// dissipated [J]), cumulative as logged.
+    pub audit: Vec<(f64, f64, f64)>,
+    /// Wall time of the logged runs [s] (sum of their RunStopped events).
+    pub wall_s: f64,
     pub highest_centre_m: f64,
 }
 
@@ -98,7 +103,8 @@ pub struct RunResult {
     pub contacts_read: u64,
 }
 
-fn scene_mu(scene: &v1::Scene) -> f64 {
+/// μ_p of the shearing phase (the branch's `contact.mu`).
+pub fn scene_mu(scene: &v1::Scene) -> f64 {
     match &scene.split_bottom {
         Some(sb) => sb.mu_shear,
         None => scene.contact.as_ref().map_or(0.0, |c| c.mu),
@@ -122,6 +128,15 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
     let scene = scenes[0].2.clone();
     let mu = scene_mu(&scene);
     for (_, log, s) in &scenes {
+        if s.dt_s != scene.dt_s {
+            bail!(
+                "{}: dt = {} s but {} has dt = {} s: not parts of one run",
+                log.display(),
+                s.dt_s,
+                scenes[0].1.display(),
+                scene.dt_s
+            );
+        }
         if scene_mu(s) != mu {
             bail!(
                 "{}: μ_p = {} but {} has μ_p = {mu}: not parts of one run",
@@ -134,7 +149,7 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
     if scene.split_bottom.is_none() {
         bail!("{}: the scene has no [split_bottom] cell; the field analysis needs one", scenes[0].1.display());
     }
-    let (mut shear_start, mut diag) = (None, Vec::new());
+    let (mut shear_start, mut diag, mut audit, mut wall_s) = (None, Vec::new(), Vec::new(), 0.0);
     let (mut p_steps, mut c_steps) = (BTreeSet::new(), BTreeSet::new());
     let mut times = std::collections::BTreeMap::new();
     let mut highest = f64::NEG_INFINITY;
@@ -149,8 +164,15 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
                     match e.kind {
                         Some(v1::event::Kind::RotationStarted(_)) => shear_start = Some(e.time_s),
                         Some(v1::event::Kind::Diagnostics(d)) => {
-                            diag.push((e.time_s, d.kinetic_translational_j + d.kinetic_rotational_j, d.contacts as f64))
+                            diag.push((
+                                e.time_s,
+                                d.kinetic_translational_j + d.kinetic_rotational_j,
+                                d.contacts as f64,
+                            ));
+                            let flows = d.work_gravity_j.abs() + d.work_walls_j.abs() + d.dissipated_j;
+                            audit.push((e.time_s, d.residual_j, flows));
                         }
+                        Some(v1::event::Kind::RunStopped(s)) => wall_s += s.wall_s,
                         _ => {}
                     }
                 }
@@ -187,6 +209,8 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
     diag.retain(|d| d.0 > shear_start_s - 1e-9);
     diag.sort_by(|a, b| a.0.total_cmp(&b.0));
     diag.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-12);
+    audit.retain(|d| d.0 > shear_start_s - 1e-9);
+    audit.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(RunIndex {
         logs: scenes.into_iter().map(|(_, l, _)| l).collect(),
         scene,
@@ -194,6 +218,8 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
         shear_start_s,
         snapshots,
         diagnostics: diag,
+        audit,
+        wall_s,
         highest_centre_m: highest,
     })
 }
@@ -358,6 +384,15 @@ pub fn surface_row(result: &RunResult) -> Option<usize> {
             && (0..result.grid.nr)
                 .any(|i| result.fields[k * result.grid.nr + i].packing_fraction >= result.criterion.min_packing)
     })
+}
+
+/// Energy-audit residual of the shearing phase relative to the energy that flowed (work of
+/// gravity and walls, dissipation), between the first and last diagnostics after shear start.
+pub fn audit_residual(index: &RunIndex) -> f64 {
+    match (index.audit.first(), index.audit.last()) {
+        (Some(a), Some(b)) if b.2 > a.2 => (b.1 - a.1).abs() / (b.2 - a.2),
+        _ => f64::NAN,
+    }
 }
 
 /// Name used in messages.

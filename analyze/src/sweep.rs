@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use crate::analysis::{Options, RunResult, analyze_run, band_mean, index_run, surface_row};
+use crate::analysis::{Options, RunResult, analyze_run, band_mean, surface_row};
 use crate::cg::{ALL, STRONG, WEAK};
 use crate::fields::BinFields;
 use crate::steady::block_se;
@@ -34,16 +34,23 @@ pub const QUANTITIES: [Quantity; 16] = [
     ("weak_fraction", |f| f.net[WEAK].ends / f.net[ALL].ends),
 ];
 
-/// Groups logs by μ_p (ascending).
-pub fn group_by_mu(logs: &[PathBuf]) -> anyhow::Result<Vec<(f64, Vec<PathBuf>)>> {
-    let mut groups: BTreeMap<u64, (f64, Vec<PathBuf>)> = BTreeMap::new();
+/// Groups logs into runs by (μ_p, dt): a branch and its continuations share both; logs that
+/// differ in either are different runs (a friction sweep, or a time-step ladder). Sorted by
+/// μ_p, then dt.
+pub fn group_runs(logs: &[PathBuf]) -> anyhow::Result<Vec<(f64, Vec<PathBuf>)>> {
+    let mut groups: BTreeMap<(u64, u64), (f64, f64, Vec<PathBuf>)> = BTreeMap::new();
     for log in logs {
-        let idx = index_run(std::slice::from_ref(log))?;
-        groups.entry(idx.mu.to_bits()).or_insert((idx.mu, Vec::new())).1.push(log.clone());
+        let mut r = shearcell_proto::LogReader::open(log)?.with_topics(&[shearcell_proto::Topic::Scene]);
+        let m = r
+            .next_message()?
+            .ok_or_else(|| anyhow::anyhow!("{}: no /scene message: not a shearcell log", log.display()))?;
+        let scene: shearcell_proto::v1::Scene = r.decode(&m)?;
+        let mu = crate::analysis::scene_mu(&scene);
+        groups.entry((mu.to_bits(), scene.dt_s.to_bits())).or_insert((mu, scene.dt_s, Vec::new())).2.push(log.clone());
     }
-    let mut v: Vec<(f64, Vec<PathBuf>)> = groups.into_values().collect();
-    v.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Ok(v)
+    let mut v: Vec<(f64, f64, Vec<PathBuf>)> = groups.into_values().collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    Ok(v.into_iter().map(|(mu, _, logs)| (mu, logs)).collect())
 }
 
 /// One sweep row from an analysed run: `mu_p`, `snapshots`, window, then value and `_se` for
@@ -51,10 +58,15 @@ pub fn group_by_mu(logs: &[PathBuf]) -> anyhow::Result<Vec<(f64, Vec<PathBuf>)>>
 pub fn sweep_row(res: &RunResult) -> Vec<(String, f64)> {
     let mut row = vec![
         ("mu_p".to_owned(), res.index.mu),
+        ("dt_s".to_owned(), res.index.scene.dt_s),
+        ("tc_over_dt".to_owned(), res.index.scene.derived.as_ref().map_or(f64::NAN, |d| d.steps_per_contact)),
         ("snapshots".to_owned(), res.window.snapshots as f64),
         ("window_from_s".to_owned(), res.window.from_s),
         ("window_to_s".to_owned(), res.window.to_s),
         ("band_bins".to_owned(), res.band.iter().filter(|b| **b).count() as f64),
+        ("shear_s".to_owned(), res.index.snapshots.last().map_or(f64::NAN, |s| s.1 - res.index.shear_start_s)),
+        ("sim_wall_s".to_owned(), res.index.wall_s),
+        ("energy_residual_rel".to_owned(), crate::analysis::audit_residual(&res.index)),
     ];
     for (name, q) in QUANTITIES {
         row.push((name.to_owned(), band_mean(&res.fields, &res.band, q)));
@@ -78,7 +90,7 @@ pub fn sweep_row(res: &RunResult) -> Vec<(String, f64)> {
 
 /// Analyses every μ_p group.
 pub fn sweep(logs: &[PathBuf], opts: &Options) -> anyhow::Result<Vec<RunResult>> {
-    let groups = group_by_mu(logs)?;
+    let groups = group_runs(logs)?;
     let mut out = Vec::new();
     for (mu, logs) in groups {
         eprintln!("analyze: mu_p = {mu}: {} log(s)", logs.len());

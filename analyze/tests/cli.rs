@@ -33,3 +33,37 @@ fn empty_and_non_mcap_logs_are_clear_errors() {
     assert_eq!(code, Some(2));
     assert!(t.contains("missing.mcap") && t.contains("cannot open"), "{t}");
 }
+
+/// `fields`, `sweep` and `figures` on a log without a split-bottom cell, and bad options:
+/// exit code 2 with a message naming the file or the option and its allowed range.
+#[test]
+fn field_analysis_errors_name_the_file_and_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("box.mcap");
+    let mut w = shearcell_proto::LogWriter::create(&log).unwrap();
+    w.write_scene(&shearcell_proto::v1::Scene { name: "box".into(), ..Default::default() }).unwrap();
+    w.finish().unwrap();
+    let out = dir.path().join("out");
+    let (l, o) = (log.to_str().unwrap(), out.to_str().unwrap());
+    for cmd in ["fields", "sweep", "figures"] {
+        let (code, t) = analyze(&[cmd, l, "--out", o]);
+        assert_eq!(code, Some(2), "{cmd}: {t}");
+        assert!(t.contains("box.mcap") && t.contains("[split_bottom]") && !t.contains("panicked"), "{cmd}: {t}");
+    }
+    for (args, expect) in [
+        (vec!["--dr=0"], "--dr 0: must be a positive length"),
+        (vec!["--blocks", "0"], "--blocks 0"),
+        (vec!["--theta-c", "95"], "--theta-c 95: must be in (0, 90)"),
+        (vec!["--band-min-packing", "1.5"], "--band-min-packing 1.5: must be in [0, 1)"),
+        (vec!["--from-time", "2", "--to-time", "1"], "--from-time 2 must not be after --to-time 1"),
+    ] {
+        let mut a = vec!["fields", l, "--out", o];
+        a.extend(args);
+        let (code, t) = analyze(&a);
+        assert_eq!(code, Some(2), "{t}");
+        assert!(t.contains(expect), "expected `{expect}` in: {t}");
+    }
+    let (code, t) = analyze(&["sweep", "--out", o]);
+    assert_eq!(code, Some(2));
+    assert!(t.contains("<LOGS>"), "{t}");
+}

@@ -81,7 +81,7 @@ fn demo_logs_to_sweep_table_and_figures() {
     let [csv, parquet] = tables::write_both(&mut df, dir.path(), "sweep").unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 3, "header and two rows");
-    assert!(text.starts_with("mu_p,snapshots,") && std::fs::metadata(&parquet).unwrap().len() > 1000);
+    assert!(text.starts_with("mu_p,dt_s,tc_over_dt,snapshots,") && std::fs::metadata(&parquet).unwrap().len() > 1000);
     let files = draw_all(&runs, &dir.path().join("figures")).unwrap();
     assert_eq!(files.len(), 2 * (9 + 2));
     for f in &files {
