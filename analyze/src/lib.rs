@@ -11,6 +11,8 @@ pub mod grid;
 pub mod info;
 pub mod load;
 pub mod pdf;
+#[cfg(feature = "rerun")]
+pub mod rerun_view;
 pub mod steady;
 pub mod sweep;
 pub mod tables;

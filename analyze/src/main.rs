@@ -33,6 +33,14 @@ enum WhatArg {
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
+enum ColorArg {
+    /// omega/Omega of each particle.
+    Omega,
+    /// The time-averaged shear rate of the particle's bin, over its maximum.
+    ShearRate,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
 enum FormatArg {
     Csv,
     Parquet,
@@ -172,6 +180,30 @@ enum Command {
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
+    /// A Rerun recording (.rrd) of one run for 3D viewing: particles coloured by omega/Omega
+    /// (or the bin's shear rate), glued particles, a cut-away wedge, the strong force network,
+    /// wall outlines, the (r, z) maps of omega/Omega and shear rate, on the timeline `sim_time`;
+    /// the viewer layout is embedded. Needs a build with `--features rerun`.
+    Rerun {
+        /// Log(s) of one run.
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+        /// Output recording (.rrd).
+        #[arg(long)]
+        out: PathBuf,
+        /// Snapshots: first, last, all, or a time range T0:T1 in seconds.
+        #[arg(long, default_value = "all", value_parser = clap::value_parser!(Selection))]
+        snapshots: Selection,
+        /// Colour of the free particles.
+        #[arg(long, value_enum, default_value = "omega")]
+        color: ColorArg,
+        /// Strong network: contacts with f* = |f_n|/<|f_n|> above this value.
+        #[arg(long, default_value_t = 1.5)]
+        strong: f64,
+        /// Opening angle of the cut-away wedge in the middle of the sector [deg].
+        #[arg(long, default_value_t = 6.0)]
+        cutaway: f64,
+    },
     Export {
         /// Log file (MCAP).
         log: PathBuf,
@@ -188,6 +220,40 @@ enum Command {
         #[arg(long, value_enum)]
         format: Option<FormatArg>,
     },
+}
+
+#[cfg(feature = "rerun")]
+fn rerun_command(
+    logs: &[PathBuf],
+    out: &std::path::Path,
+    snapshots: Selection,
+    color: ColorArg,
+    strong: f64,
+    cutaway: f64,
+) -> anyhow::Result<()> {
+    use shearcell_analyze::rerun_view::{ColorBy, RerunOptions, write_recording};
+    let color = match color {
+        ColorArg::Omega => ColorBy::Omega,
+        ColorArg::ShearRate => ColorBy::ShearRate,
+    };
+    let opts = RerunOptions { snapshots, color, strong_threshold: strong, cutaway_deg: cutaway };
+    let s = write_recording(logs, out, &opts)?;
+    eprintln!(
+        "analyze: wrote {} ({} snapshots, {} particle points, {} strong-force segments)",
+        out.display(),
+        s.snapshots,
+        s.points,
+        s.segments
+    );
+    Ok(())
+}
+
+#[cfg(not(feature = "rerun"))]
+fn rerun_command(_: &[PathBuf], _: &std::path::Path, _: Selection, _: ColorArg, _: f64, _: f64) -> anyhow::Result<()> {
+    anyhow::bail!(
+        "this analyze was built without Rerun support; build it with \
+         `cargo build --release -p shearcell-analyze --features rerun` (the rerun crates take ~10 min to compile)"
+    )
 }
 
 /// θ_c and the two comparison angles.
@@ -301,6 +367,15 @@ fn real_main() -> anyhow::Result<()> {
             }
             let files = shearcell_analyze::figures::draw_all(&runs, &out)?;
             eprintln!("analyze: wrote {} figure files to {}", files.len(), out.display());
+        }
+        Command::Rerun { logs, out, snapshots, color, strong, cutaway } => {
+            if !(strong.is_finite() && strong >= 0.0) {
+                anyhow::bail!("--strong {strong}: must be a non-negative f* threshold");
+            }
+            if !(cutaway > 0.0 && cutaway <= 360.0) {
+                anyhow::bail!("--cutaway {cutaway}: must be in (0, 360] degrees");
+            }
+            rerun_command(&logs, &out, snapshots, color, strong, cutaway)?;
         }
         Command::Export { log, what, snapshots, out, format } => {
             let format = match format {
