@@ -227,7 +227,12 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
 /// The steady window from MSER on the diagnostics, or the user's bounds.
 pub fn choose_window(index: &RunIndex, opts: &Options) -> anyhow::Result<Window> {
     let Some(&(_, last)) = index.snapshots.last() else {
-        bail!("{}: no particle and contact snapshots after shearing starts", index.logs[0].display());
+        bail!(
+            "{}: no particle and contact snapshots of the same step after shearing starts (the analysis pairs them; \
+             logs written before the output schedule aligned contacts with states need output.contacts_every to be \
+             a multiple of output.states_every and a rerun)",
+            index.logs[0].display()
+        );
     };
     let (from, criterion) = match opts.from_time_s {
         Some(t) => (t, "user bounds (--from-time)"),

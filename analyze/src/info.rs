@@ -13,6 +13,9 @@ pub struct LogInfo {
     pub last_time_s: Option<f64>,
     pub summary: shearcell_proto::ReadSummary,
     pub stop: Option<v1::RunStopped>,
+    /// The first and last diagnostics events (energy audit, contacts).
+    pub first_diagnostics: Option<v1::Diagnostics>,
+    pub last_diagnostics: Option<v1::Diagnostics>,
 }
 
 pub fn info(log: &Path) -> anyhow::Result<LogInfo> {
@@ -27,8 +30,15 @@ pub fn info(log: &Path) -> anyhow::Result<LogInfo> {
             Topic::Scene => out.scene = Some(reader.decode(&m)?),
             Topic::Events => {
                 let e: v1::Event = reader.decode(&m)?;
-                if let Some(v1::event::Kind::RunStopped(s)) = e.kind {
-                    out.stop = Some(s);
+                match e.kind {
+                    Some(v1::event::Kind::RunStopped(s)) => out.stop = Some(s),
+                    Some(v1::event::Kind::Diagnostics(d)) => {
+                        if out.first_diagnostics.is_none() {
+                            out.first_diagnostics = Some(d);
+                        }
+                        out.last_diagnostics = Some(d);
+                    }
+                    _ => {}
                 }
             }
             _ => {}

@@ -295,11 +295,23 @@ fn real_main() -> anyhow::Result<()> {
             if let (Some(a), Some(b)) = (i.first_time_s, i.last_time_s) {
                 println!("time: {a} .. {b} s");
             }
+            if let (Some(a), Some(b)) = (&i.first_diagnostics, &i.last_diagnostics) {
+                let flows = |d: &shearcell_proto::v1::Diagnostics| {
+                    d.work_gravity_j.abs() + d.work_walls_j.abs() + d.dissipated_j
+                };
+                let (res, flow) = (b.residual_j - a.residual_j, flows(b) - flows(a));
+                println!(
+                    "energy audit over the log: residual {res:.3e} J of {flow:.3e} J flowed ({:.2} %); {} contacts at the end",
+                    100.0 * res.abs() / flow.max(f64::MIN_POSITIVE),
+                    b.contacts
+                );
+            }
             match (&i.stop, i.summary.complete, i.summary.truncated_at) {
                 (Some(s), true, _) => println!(
-                    "ended: {:?} {}",
+                    "ended: {:?} {} ({:.1} s wall)",
                     shearcell_proto::v1::StopReason::try_from(s.reason).unwrap_or_default(),
-                    s.detail
+                    s.detail,
+                    s.wall_s
                 ),
                 (_, _, Some(at)) => {
                     println!("ended: file cut off at byte {at} (every complete chunk before it was read)")

@@ -26,11 +26,23 @@ impl Schedule {
         let steps = |every: f64| {
             if every <= 0.0 { 0 } else { ((every / dt).round() as u64).max(1) }
         };
+        let states = steps(o.states_every);
+        // An interval that is a whole multiple k of the states interval (in seconds) becomes
+        // exactly k states intervals in steps, so that its snapshots coincide with particle
+        // snapshots (the analysis pairs contacts with the particle states of the same step);
+        // rounding each interval on its own gave e.g. 12316 against 5 × 2463 steps.
+        let aligned = |every: f64| {
+            if states == 0 || every <= 0.0 || o.states_every <= 0.0 {
+                return steps(every);
+            }
+            let k = every / o.states_every;
+            if k >= 1.0 && (k - k.round()).abs() < 1e-6 * k { states * k.round() as u64 } else { steps(every) }
+        };
         Self {
-            states: steps(o.states_every),
-            contacts: steps(o.contacts_every),
-            checkpoint: steps(o.checkpoint_every),
-            diagnostics: steps(o.diagnostics_every),
+            states,
+            contacts: aligned(o.contacts_every),
+            checkpoint: aligned(o.checkpoint_every),
+            diagnostics: aligned(o.diagnostics_every),
         }
     }
 }
@@ -313,4 +325,23 @@ fn progress_bar(opts: &RunOptions, total: u64, particles: usize) -> Option<indic
     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
     bar.set_style(style);
     Some(bar)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: the demo preset (states every 0.02 s, contacts every 0.1 s) wrote contact
+    /// snapshots at multiples of 12316 steps and particle snapshots at multiples of 2463, so
+    /// no contact snapshot after step 0 had particle states of the same step to pair with.
+    #[test]
+    fn contact_snapshots_coincide_with_particle_snapshots() {
+        let o = OutputSpec { states_every: 0.02, contacts_every: 0.1, checkpoint_every: 0.25, diagnostics_every: 0.01 };
+        let s = Schedule::from_spec(&o, 8.119515623209256e-6);
+        assert_eq!(s.states, 2463);
+        assert_eq!(s.contacts, 5 * 2463);
+        // Not whole multiples of the states interval: rounded on their own.
+        assert_eq!(s.checkpoint, (0.25f64 / 8.119515623209256e-6).round() as u64);
+        assert_eq!(s.diagnostics, (0.01f64 / 8.119515623209256e-6).round() as u64);
+    }
 }
