@@ -2,7 +2,7 @@
 //! eigendirections of the local strain rate.
 //!
 //! - Contacts: particle–particle contacts whose contact point lies in a band bin, over the
-//!   window's snapshots.
+//!   window's snapshots; no tangential PDFs for μ_p = 0.
 //! - Normalisation: f_n* = |f_n| / ⟨|f_n|⟩ and f_t* = |f_t| / ⟨|f_t|⟩, the means over all
 //!   contacts of the same bin and snapshot (the overall network "at the same pressure"); the
 //!   direction sets use the same normalisation, as the paper's Figs. 5, 7, 8.
@@ -141,6 +141,7 @@ pub fn compute(res: &RunResult, opts: &Options, thetas_deg: &[f64]) -> anyhow::R
     let mut blocks: Vec<Vec<PdfSet>> = (0..nb).map(|_| thetas_deg.iter().map(|_| empty_set()).collect()).collect();
     let cos: Vec<f64> = thetas_deg.iter().map(|t| t.to_radians().cos()).collect();
     let window = res.window;
+    let frictional = res.index.mu > 0.0;
     for_each_snapshot(&res.index, &window, nb, |b, _states, contacts| {
         let items = contact_items(&grid, &statics, contacts).map_err(anyhow::Error::msg)?;
         let (mean_n, _) = mean_normal_force(&grid, &items);
@@ -161,7 +162,9 @@ pub fn compute(res: &RunResult, opts: &Options, thetas_deg: &[f64]) -> anyhow::R
             let n = to_cylindrical(c.contact_point_m, c.normal);
             let fn_star = if mean_n[k] > 0.0 { c.f_normal_n / mean_n[k] } else { continue };
             let mean_t = if t_sum[k].1 > 0.0 { t_sum[k].0 / t_sum[k].1 } else { 0.0 };
-            let ft_star = (mean_t > 0.0).then(|| c.f_tangential_n / mean_t);
+            // Without friction there is no tangential force (what the log holds is rounding of
+            // the normal/tangential split, ~1e-16 of f_n): no tangential PDF.
+            let ft_star = (frictional && mean_t > 0.0).then(|| c.f_tangential_n / mean_t);
             let dirs = [f.compressive(), f.tensile(), f.neutral()];
             for (t, &cos_t) in cos.iter().enumerate() {
                 let set = &mut blocks[b][t];
