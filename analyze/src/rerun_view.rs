@@ -60,19 +60,8 @@ pub struct RerunSummary {
 }
 
 fn viridis(x: f64) -> rerun::Color {
-    const STOPS: [(f64, [f64; 3]); 5] = [
-        (0.0, [68.0, 1.0, 84.0]),
-        (0.25, [59.0, 82.0, 139.0]),
-        (0.5, [33.0, 145.0, 140.0]),
-        (0.75, [94.0, 201.0, 98.0]),
-        (1.0, [253.0, 231.0, 37.0]),
-    ];
-    let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
-    let k = STOPS.windows(2).position(|w| x <= w[1].0).unwrap_or(3);
-    let (a, b) = (STOPS[k], STOPS[k + 1]);
-    let t = (x - a.0) / (b.0 - a.0);
-    let c: [u8; 3] = std::array::from_fn(|i| (a.1[i] + t * (b.1[i] - a.1[i])).round() as u8);
-    rerun::Color::from_rgb(c[0], c[1], c[2])
+    let [r, g, b] = crate::colormap::viridis(x);
+    rerun::Color::from_rgb(r, g, b)
 }
 
 /// The viewer layout: the 3D band with everything, a 3D view of the cut-away and the walls, and
