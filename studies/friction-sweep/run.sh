@@ -8,6 +8,8 @@
 #   studies/friction-sweep/run.sh                 # all nine values, the preset's 8 s of shearing
 #   SHEAR_S=4 studies/friction-sweep/run.sh       # shorter branches
 #   MUS="0 0.5" studies/friction-sweep/run.sh     # a subset
+#   EXTEND_S=8 studies/friction-sweep/run.sh      # continue finished branches to 8 s of shearing
+#                                                 # (a further part log each; analysis joins them)
 # Environment: RUNS (log folder, default runs/friction-sweep), THREADS (default all cores),
 # NICE (default 0), SKIP_SIM=1 (analysis only).
 set -euo pipefail
@@ -50,6 +52,19 @@ if [ -z "${SKIP_SIM:-}" ]; then
     touch "$base.done"
     log "mu=$mu done in $(( $(date +%s) - t0 )) s"
   done
+  if [ -n "${EXTEND_S:-}" ]; then
+    for mu in $mus; do
+      base="$runs/mu-$mu"
+      [ -e "$base.done" ] && [ ! -e "$base.extend-$EXTEND_S.done" ] || continue
+      last=$(ls "$base".mcap "$base".part*.mcap 2>/dev/null | sort -V | tail -1)
+      k=$(ls "$base".part*.mcap 2>/dev/null | wc -l)
+      t0=$(date +%s)
+      log "mu=$mu: extend $last to $EXTEND_S s of shearing -> $base.part$((k + 1)).mcap"
+      sim --from "$last" --set split_bottom.shear_time="$EXTEND_S" --out "$base.part$((k + 1)).mcap"
+      touch "$base.extend-$EXTEND_S.done"
+      log "mu=$mu extended in $(( $(date +%s) - t0 )) s"
+    done
+  fi
 fi
 
 # Analysis: the sweep table (band averages, PDF summaries) and the figures. Extra analyze
