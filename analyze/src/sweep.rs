@@ -15,7 +15,7 @@ use crate::steady::block_se;
 type Quantity = (&'static str, fn(&BinFields) -> f64);
 
 /// Band quantities of the sweep table.
-pub const QUANTITIES: [Quantity; 16] = [
+pub const QUANTITIES: [Quantity; 18] = [
     ("mu_macro", |f| f.mu_macro(ALL)),
     ("s_d_weak", |f| f.s_d(WEAK)),
     ("s_d_strong", |f| f.s_d(STRONG)),
@@ -25,6 +25,8 @@ pub const QUANTITIES: [Quantity; 16] = [
     ("f_dev_weak", |f| f.net[WEAK].f_dev),
     ("f_dev_strong", |f| f.net[STRONG].f_dev),
     ("f_v", |f| f.net[ALL].f_v),
+    ("f_v_weak", |f| f.net[WEAK].f_v),
+    ("f_v_strong", |f| f.net[STRONG].f_v),
     ("coordination", |f| f.coordination),
     ("packing_fraction", |f| f.packing_fraction),
     ("p_pa", |f| f.net[ALL].p_pa),

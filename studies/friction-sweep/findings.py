@@ -1,7 +1,7 @@
 """Markdown tables of the sweep's key numbers (value ± block standard error) from
 results/friction-sweep/sweep.csv, for the findings README.
 
-Usage: findings.py SWEEP_CSV
+Usage: findings.py SWEEP_CSV [OUT_DIR]   (OUT_DIR/mu-*/pdf.csv add a table of P(f*) values)
 """
 import csv
 import math
@@ -33,6 +33,7 @@ TABLES = [
             ("f_dev_strong", "F_dev strong"),
             ("f_dev_weak", "F_dev weak"),
             ("f_v", "F_v"),
+            ("f_v_weak", "F_v weak"),
             ("coordination", "C"),
             ("packing_fraction", "φ"),
         ],
@@ -94,6 +95,34 @@ def main():
                 else:
                     cells.append(f" {cell(r, key)} |")
             print(f"| {r['mu_p']:g} |" + "".join(cells))
+        print()
+    if len(sys.argv) > 2:
+        pdf_table(rows, sys.argv[2])
+
+
+def pdf_table(rows, out):
+    """P(f_n*) and P(f_t*) of all band contacts at a few f*, per mu_p (from mu-*/pdf.csv)."""
+    import os
+
+    points = [0.05, 0.25, 0.55, 0.95, 1.55, 2.55, 3.55]
+    for comp in ("normal", "tangential"):
+        print(f"### P(f*) of the {comp} forces of all band contacts, ± Poisson error\n")
+        print("| μ_p |" + "".join(f" f* = {x} |" for x in points))
+        print("|" + " --- |" * (len(points) + 1))
+        for r in rows:
+            mu = f"{r['mu_p']:g}"
+            path = os.path.join(out, f"mu-{mu}", "pdf.csv")
+            if mu == "1":
+                path = os.path.join(out, "mu-1.0", "pdf.csv")
+            if not os.path.exists(path):
+                continue
+            pdf = {}
+            for q in csv.DictReader(open(path)):
+                if q["set"] == "all" and q["component"] == comp:
+                    pdf[round(float(q["f_star"]), 2)] = (float(q["pdf"]), float(q["pdf_se"]))
+            if not pdf:
+                continue
+            print(f"| {mu} |" + "".join(f" {pdf[x][0]:.3f} ± {pdf[x][1]:.3f} |" for x in points))
         print()
 
 

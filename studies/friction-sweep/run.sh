@@ -78,5 +78,12 @@ t0=$(date +%s)
 ./target/debug/analyze sweep $logs --out "$out" ${ANALYZE_ARGS:-} | tee "$out/sweep-printed.txt"
 # shellcheck disable=SC2086
 ./target/debug/analyze figures $logs --out "$out/figures" ${ANALYZE_ARGS:-}
+# Per-mu fields, band fits and PDF tables.
+for mu in $mus; do
+  # shellcheck disable=SC2086
+  ./target/debug/analyze fields $(ls "$runs"/mu-"$mu".mcap "$runs"/mu-"$mu".part*.mcap 2>/dev/null) --pdf \
+    --out "$out/mu-$mu" ${ANALYZE_ARGS:-} 2> /dev/null
+done
+python3 studies/friction-sweep/findings.py "$out/sweep.csv" "$out" > "$out/findings-tables.md"
 log "analysis done in $(( $(date +%s) - t0 )) s -> $out"
 cp "$runs/timings.log" "$out/timings.log"
