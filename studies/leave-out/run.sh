@@ -4,6 +4,7 @@
 #     moving at 0.05 m/s and with the same floor at rest (kinematics skipped);
 #  2. the log: 0.2 s of shearing of the `sweep` cell branched from PREPARED with particle and
 #     contact snapshots off, every 0.1 s (the sweep's analysis cadence) and every 0.01 s.
+#  3. periodic images: a sector against a full ring (see below).
 # Alternating A B A B for REPS rounds on THREADS threads; medians. Appends to
 # results/leave-out.md. Usage: studies/leave-out/run.sh PREPARED.mcap [REPS]
 set -euo pipefail
@@ -35,6 +36,20 @@ for _ in $(seq "$reps"); do
     [ "$v" = every0.1 ] && du -k "$work/b.mcap" | cut -f1 > "$work/size0.1"
   done
 done
+# 3. Periodic images: the tiny split-bottom cell as a 60° sector (images across its faces) and
+#    as a full ring with six times the particles (no images), each benched from its own
+#    prepared packing; the rates per particle compare (both fit in cache).
+tiny=tests/data/scenes/tiny-split-bottom.toml
+sed 's/^sector_deg = 60.0/sector_deg = 360.0/; s/^particles = 300/particles = 1800/' "$tiny" > "$work/ring.toml"
+grep -q "^sector_deg = 360.0" "$work/ring.toml"
+./target/release/sim --scene "$tiny" --prepare-only --out "$work/sector-prep.mcap" --threads "$threads" --quiet 2>/dev/null
+./target/release/sim --scene "$work/ring.toml" --prepare-only --out "$work/ring-prep.mcap" --threads "$threads" --quiet 2>/dev/null
+: > "$work/sector"; : > "$work/ring"
+for _ in $(seq "$reps"); do
+  ./target/release/sim bench --from "$work/sector-prep.mcap" --steps 3000 --threads "$threads" | awk '/particle-steps per second/ {print $4}' >> "$work/sector"
+  ./target/release/sim bench --from "$work/ring-prep.mcap" --steps 3000 --threads "$threads" | awk '/particle-steps per second/ {print $4}' >> "$work/ring"
+done
+sec=$(median < "$work/sector"); ring=$(median < "$work/ring")
 mv_=$(median < "$work/moving"); st=$(median < "$work/static")
 off=$(median < "$work/off"); e1=$(median < "$work/every0.1"); e2=$(median < "$work/every0.01")
 {
@@ -47,6 +62,8 @@ off=$(median < "$work/off"); e1=$(median < "$work/every0.1"); e2=$(median < "$wo
   echo "| --- | --- | --- | --- |"
   echo "| shared bed, floor moving at 0.05 m/s | $(paste -sd' ' "$work/moving") | $mv_ particle-steps/s | |"
   echo "| shared bed, floor at rest (kinematics skipped) | $(paste -sd' ' "$work/static") | $st particle-steps/s | $(python3 -c "print(f'{($st / $mv_ - 1) * 100:+.1f} %')") |"
+  echo "| tiny cell, 60° sector, 300 free particles (periodic images) | $(paste -sd' ' "$work/sector") | $sec particle-steps/s | |"
+  echo "| tiny cell, full ring, 1800 free particles (no images) | $(paste -sd' ' "$work/ring") | $ring particle-steps/s | $(python3 -c "print(f'{($ring / $sec - 1) * 100:+.1f} %')") |"
   echo "| sweep cell, 0.2 s of shear, no particle/contact snapshots | $(paste -sd' ' "$work/off") s | $off s wall | |"
   echo "| the same, snapshots every 0.1 s (sweep analysis cadence) | $(paste -sd' ' "$work/every0.1") s | $e1 s wall | $(python3 -c "print(f'{($e1 / $off - 1) * 100:+.1f} %')"), log $(cat "$work/size0.1") KiB |"
   echo "| the same, snapshots every 0.01 s | $(paste -sd' ' "$work/every0.01") s | $e2 s wall | $(python3 -c "print(f'{($e2 / $off - 1) * 100:+.1f} %')"), log $(cat "$work/size0.01") KiB |"
