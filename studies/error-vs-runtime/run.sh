@@ -3,7 +3,8 @@
 # with t_c/dt from 10 to 200 (same state, same 1 s of shear, same mu_p), analysed over the
 # MSER window and over shorter windows at the end. For each (dt, window): the wall time, the
 # energy-audit residual, the deviation of p, mu_macro, F_v, coordination and the force-PDF
-# moments from the finest run with the longest window, and their standard errors.
+# moments from the finest run with the longest window, and their standard errors. Runs of
+# 0.4 and 0.6 s are read off the same branches as their first 0.2 + TAU seconds.
 # Usage: studies/error-vs-runtime/run.sh     (from the repository root; RATIOS, SHEAR_S,
 # THREADS, NICE override). Writes results/error-vs-runtime/ (table.md, sweep CSVs, plot).
 set -euo pipefail
@@ -34,10 +35,13 @@ done
 logs=$(ls "$runs"/tc-over-dt-*.mcap | sort -V)
 # shellcheck disable=SC2086
 ./target/debug/analyze sweep $logs --out "$out/window-mser" > /dev/null
-end=$(python3 -c "import csv; print(max(float(r['window_to_s']) for r in csv.DictReader(open('$out/window-mser/sweep.csv'))))")
+# Shorter runs: windows of TAU seconds that start 0.2 s after the shear starts (the band has
+# formed by then: the MSER starts lie 0.09-0.2 s after it), i.e. what a run of 0.2 + TAU s gives.
+start=$(python3 -c "import csv; r = next(csv.DictReader(open('$out/window-mser/sweep.csv'))); print(float(r['window_to_s']) - float(r['shear_s']) + 0.2)")
 for tau in 0.2 0.4; do
+  rm -rf "$out/window-$tau"
   # shellcheck disable=SC2086
-  ./target/debug/analyze sweep $logs --from-time "$(python3 -c "print($end - $tau)")" --out "$out/window-$tau" > /dev/null
+  ./target/debug/analyze sweep $logs --from-time "$start" --to-time "$(python3 -c "print($start + $tau)")" --out "$out/window-$tau" > /dev/null
 done
 .venv/bin/python studies/error-vs-runtime/summarize.py "$out" "$shear_s" | tee "$out/README.md"
 {

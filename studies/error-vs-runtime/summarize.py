@@ -52,18 +52,21 @@ def main():
     print("# Error against run time: the demo cell over a ladder of time steps\n")
     print(
         f"One preparation (demo preset, t_c/dt = 50), then branches sheared for {shear_s} s at mu_p = 0.5 with the "
-        "t_c/dt of the table; each analysed over its MSER window (`mser`) and over the last 0.4 s and 0.2 s. "
+        "t_c/dt of the table; each analysed over its MSER window (`mser`, to the end of the branch) and over windows "
+        "of 0.4 s and 0.2 s that start 0.2 s after the shear starts, which is what runs of 0.6 s and 0.4 s give. "
         f"Deviations are relative to t_c/dt = {finest:.0f} with the MSER window (`ref`); `±` is the combined block "
-        "standard error of the two. Wall time: the branch's simulation wall time, scaled to the simulated span the "
-        "window needs (shear start to window end, which is the whole branch here). The energy residual is the "
-        "audit's |residual| over the energy that flowed (work of gravity and walls, dissipation) during the shearing."
+        "standard error of the two. Wall time: the branch's simulation wall time scaled to the simulated span the "
+        "window needs (shear start to window end). The energy residual is the audit's |residual| over the energy "
+        "that flowed (work of gravity and walls, dissipation) during the whole shearing of the branch."
     )
     print()
     print("| t_c/dt | window | snapshots | wall [s] | energy residual |" + "".join(f" {n} |" for _, n in OBS))
     print("|" + " --- |" * (5 + len(OBS)))
     pts = []
     for r in sorted(rows, key=lambda r: (r["tc_over_dt"], WINDOWS.index(r["window"]))):
-        wall = r["sim_wall_s"]
+        mser = next(q for q in rows if q["window"] == "mser" and q["tc_over_dt"] == r["tc_over_dt"])
+        t_shear = mser["window_to_s"] - mser["shear_s"]
+        wall = r["sim_wall_s"] * (r["window_to_s"] - t_shear) / mser["shear_s"]
         cells = []
         for key, _ in OBS:
             x, x0 = r[key], ref[key]
