@@ -76,6 +76,7 @@ pub struct RawSplitBottom {
     pub seed: Option<u64>,
     pub settle_ke_ratio: Option<f64>,
     pub settle_max: Option<f64>,
+    pub settle_max_speed: Option<f64>,
     pub shear_time: f64,
 }
 
@@ -292,6 +293,8 @@ pub struct SplitBottomSpec {
     pub seed: u64,
     pub settle_ke_ratio: f64,
     pub settle_max: f64,
+    /// Speed cap [m/s] of the free particles while the packing settles (`None`: no cap).
+    pub settle_max_speed: Option<f64>,
     pub shear_time: f64,
 }
 
@@ -627,6 +630,10 @@ fn check_split_bottom(c: &Checker<'_>, sb: &RawSplitBottom) -> Result<SplitBotto
         seed: sb.seed.unwrap_or(1),
         settle_ke_ratio,
         settle_max: c.positive("split_bottom.settle_max", or(sb.settle_max, DEFAULT_SETTLE_MAX_S), "s")?,
+        settle_max_speed: sb
+            .settle_max_speed
+            .map(|v| c.positive("split_bottom.settle_max_speed", v, "m/s"))
+            .transpose()?,
         shear_time: c.non_negative("split_bottom.shear_time", sb.shear_time, "s")?,
     })
 }

@@ -52,6 +52,10 @@ pub struct Simulation {
     pub phase: String,
     /// Step at which the current phase began.
     pub phase_start_step: u64,
+    /// Largest speed [m/s] a free particle keeps after a step (`None`: no cap). Set only while a
+    /// split-bottom cell settles (`split_bottom.settle_max_speed`), as deposition in a viscous
+    /// medium would; the kinetic energy it removes counts as dissipated in the energy audit.
+    pub speed_cap: Option<f64>,
     /// Wall-clock time spent in each phase of the step (for `sim bench`; not state).
     pub timers: StepTimers,
     forces_valid: bool,
@@ -69,6 +73,26 @@ pub struct EnergyAudit {
     pub dissipated: f64,
     /// False until `start_audit` (or a restored checkpoint) set `initial_energy`.
     pub started: bool,
+}
+
+/// Scales the velocity of every free particle faster than `cap` [m/s] down to `cap`; returns the
+/// kinetic energy removed [J], summed deterministically.
+fn cap_speeds(p: &mut Particles, cap: f64) -> f64 {
+    let cap2 = cap * cap;
+    let removed: Vec<f64> = p
+        .vel
+        .par_iter_mut()
+        .zip(p.mass.par_iter().zip(p.inv_mass.par_iter()))
+        .map(|(v, (m, im))| {
+            let v2 = v.length_squared();
+            if *im == 0.0 || v2 <= cap2 {
+                return 0.0;
+            }
+            *v *= cap / v2.sqrt();
+            0.5 * m * (v2 - cap2)
+        })
+        .collect();
+    block_sum(&removed, |e| *e)
 }
 
 /// Work of gravity on the free particles over a drift of `dt` with their current velocities,
@@ -154,6 +178,7 @@ impl Simulation {
             rng: Rng::seed_from(0),
             phase: String::new(),
             phase_start_step: 0,
+            speed_cap: None,
             timers: StepTimers::default(),
             forces_valid: false,
         }
@@ -237,6 +262,9 @@ impl Simulation {
         self.compute_forces();
         let t4 = Instant::now();
         self.kick(h);
+        if let Some(cap) = self.speed_cap {
+            self.audit.dissipated += cap_speeds(&mut self.particles, cap);
+        }
         let t5 = Instant::now();
         let secs = |a: Instant, b: Instant| (b - a).as_secs_f64();
         self.timers.kick += secs(t0, t1) + secs(t4, t5);

@@ -6,6 +6,9 @@
 //! Settled means: kinetic energy (translational + rotational) below `settle_ke_ratio` times the
 //! elastic energy stored in the contacts, checked every 5 ms of simulated time once the highest
 //! particle has had 1.5 times its free-fall time to land; `settle_max` bounds the phase.
+//! `settle_max_speed`, if set, caps the speed of the free particles while they settle (a tall
+//! lattice poured from rest hits the bottom fast enough for overlaps beyond half a radius with
+//! the paper's soft particles; the `paper` preset sets 0.3 m/s).
 
 use shearcell_proto::v1;
 
@@ -51,7 +54,9 @@ pub fn run_split_bottom(
             check_every: steps(SETTLE_CHECK_S),
         };
         let stage_opts = RunOptions { phase: PREPARE.into(), ..opts.clone() };
+        sim.speed_cap = sb.settle_max_speed;
         let end = runner.advance(sim, sink, schedule, &stage_opts, until)?;
+        sim.speed_cap = None;
         if end.reason != v1::StopReason::EndTime {
             return runner.finish(sim, sink, schedule, end);
         }

@@ -144,3 +144,43 @@ fn forced_unstable_dt_is_caught_and_leaves_a_readable_log() {
     assert_eq!(stop.reason, v1::StopReason::BlowUp as i32);
     assert!(stop.detail.contains("overlap") && stop.detail.contains("last good checkpoint"), "{}", stop.detail);
 }
+
+/// The preparation's speed cap (`split_bottom.settle_max_speed`, set by the `paper` preset whose
+/// tall poured lattice otherwise hit the bottom hard enough for overlaps beyond half a radius):
+/// a particle falling onto the floor never exceeds the cap, and the kinetic energy the cap
+/// removes is booked as dissipated, so the energy audit stays closed.
+#[test]
+fn speed_cap_limits_the_fall_and_keeps_the_energy_audit_closed() {
+    let a = 1.1e-3;
+    let p = params(100.0, 0.002, 0.0, true);
+    let mut sim = sim_of(
+        one(DVec3::new(0.0, 0.0, 0.05), DVec3::ZERO, DVec3::ZERO, a),
+        &p,
+        8e-6,
+        DVec3::new(0.0, 0.0, -9.81),
+        vec![floor(DVec3::ZERO)],
+        open_box(),
+    );
+    sim.speed_cap = Some(0.3);
+    sim.start_audit();
+    let mut fastest: f64 = 0.0;
+    // 0.8 s: 0.18 s of capped fall, then bounces with e_n ≈ 0.78 that die out.
+    for k in 0..100_000 {
+        sim.step();
+        fastest = fastest.max(sim.particles.vel[0].length());
+        if k == 20_000 {
+            // Still falling: only gravity and the cap have acted, and both are booked exactly.
+            assert!(sim.particles.pos[0].z > 2.0 * a);
+            let flows = sim.audit.work_gravity.abs() + sim.audit.dissipated;
+            assert!(sim.audit_residual().abs() < 1e-9 * flows, "residual {} of {flows}", sim.audit_residual());
+        }
+    }
+    // Free fall from 5 cm would reach 0.99 m/s; capped it lands at 0.3 m/s and rests.
+    assert!(fastest <= 0.3 * (1.0 + 1e-12), "fastest {fastest}");
+    assert!(fastest > 0.299, "the cap was reached: {fastest}");
+    assert!(sim.particles.pos[0].z < a, "landed: z = {}", sim.particles.pos[0].z);
+    let flows = sim.audit.work_gravity.abs() + sim.audit.dissipated;
+    assert!(sim.audit.dissipated > 0.8 * sim.audit.work_gravity, "the cap removed most of the fall energy");
+    // The bounces add the integrator's own audit error (first order in dt, `energy_audit.rs`).
+    assert!(sim.audit_residual().abs() < 1e-4 * flows, "residual {} of {flows}", sim.audit_residual());
+}

@@ -240,6 +240,7 @@ mod tests {
             seed: 3,
             settle_ke_ratio: 1e-3,
             settle_max: 1.0,
+            settle_max_speed: None,
             shear_time: 1.0,
         }
     }
