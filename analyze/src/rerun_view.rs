@@ -20,7 +20,7 @@ use std::path::Path;
 use anyhow::Context;
 use shearcell_proto::v1;
 
-use crate::analysis::{Options, RunResult, Window, analyze_run, for_each_snapshot, index_run, setup};
+use crate::analysis::{Options, RunResult, Window, analyze_run, for_each_snapshot, setup};
 use crate::cg::{contact_items, f_star, mean_normal_force};
 use crate::export::Selection;
 
@@ -134,8 +134,8 @@ fn wall_outlines(scene: &v1::Scene, top: f64) -> Vec<Vec<[f32; 3]>> {
 pub fn write_recording(logs: &[std::path::PathBuf], out: &Path, opts: &RerunOptions) -> anyhow::Result<RerunSummary> {
     let analysis = Options::default();
     let res = analyze_run(logs, &analysis)?;
-    let index = index_run(logs)?;
-    let (grid, params, _, statics) = setup(&index, &analysis)?;
+    let index = &res.index;
+    let (grid, params, _, statics) = setup(index, &analysis)?;
     let omega_drive = params.omega_drive_rad_per_s.unwrap_or(f64::NAN);
     let rec = rerun::RecordingStreamBuilder::new("shearcell")
         .with_blueprint(blueprint())
@@ -174,8 +174,9 @@ pub fn write_recording(logs: &[std::path::PathBuf], out: &Path, opts: &RerunOpti
     let window = Window { from_s: from, to_s: to, criterion: "rerun selection", snapshots: 0 };
     let mid = 0.5 * sb.sector_deg.to_radians();
     let half_cut = 0.5 * opts.cutaway_deg.to_radians();
+    let max_rate = res.fields.iter().map(|f| f.gamma_dot_per_s).filter(|x| x.is_finite()).fold(0.0, f64::max);
     let mut summary = RerunSummary::default();
-    for_each_snapshot(&index, &window, 1, |_, s, c| {
+    for_each_snapshot(index, &window, 1, |_, s, c| {
         rec.set_duration_secs(TIMELINE, s.time_s);
         let (mut free, mut free_r, mut free_c) = (Vec::new(), Vec::new(), Vec::new());
         let (mut glued, mut glued_r) = (Vec::new(), Vec::new());
@@ -200,11 +201,7 @@ pub fn write_recording(logs: &[std::path::PathBuf], out: &Path, opts: &RerunOpti
                         0.0
                     }
                 }
-                ColorBy::ShearRate => {
-                    let max =
-                        res.fields.iter().map(|f| f.gamma_dot_per_s).filter(|x| x.is_finite()).fold(0.0, f64::max);
-                    grid.index(r, p[2]).map_or(0.0, |b| res.fields[b].gamma_dot_per_s / max)
-                }
+                ColorBy::ShearRate => grid.index(r, p[2]).map_or(0.0, |b| res.fields[b].gamma_dot_per_s / max_rate),
             };
             let col = viridis(value);
             free.push(pf);
