@@ -10,13 +10,16 @@ use shearcell_analyze::{sweep, tables};
 
 use shearcell_proto::LONG_VERSION;
 
-/// shearcell analysis: reads MCAP logs written by `sim` and writes tables (CSV, Parquet).
+/// shearcell analysis: reads MCAP logs written by `sim` and writes tables (CSV, Parquet) and
+/// figures (PNG, SVG).
 ///
 /// Examples:
 ///   analyze info run.mcap
 ///   analyze export run.mcap --what contacts --snapshots last --out contacts.parquet
 ///   analyze fields run.mcap --out fields/          coarse-grained fields and the shear band
 ///   analyze sweep runs/mu-*.mcap --out sweep/       one row per friction coefficient
+///   analyze figures runs/mu-*.mcap --out figures/   Figs. 2-8 and omega/Omega maps (PNG, SVG)
+///   analyze rerun run.mcap --out run.rrd            3D recording (build with --features rerun)
 #[derive(Debug, Parser)]
 #[command(name = "analyze", version = LONG_VERSION, long_version = LONG_VERSION, verbatim_doc_comment)]
 struct Cli {
@@ -144,7 +147,7 @@ enum Command {
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
-    /// Friction sweep table: logs are grouped by their mu_p; one row per mu_p with band
+    /// Friction sweep table: logs are grouped into runs by (mu_p, dt); one row per run with band
     /// averages of mu_macro, s_D and F_dev for all/weak/strong contacts, F_v, coordination,
     /// packing fraction, pressure, shear rate, inertial number, R_c and W at the surface, each
     /// with its block standard error. Writes DIR/sweep.{csv,parquet} and DIR/sweep.txt and
@@ -164,14 +167,12 @@ enum Command {
         /// Log file (MCAP).
         log: PathBuf,
     },
-    /// Write particle states or contacts of chosen snapshots to CSV or Parquet (one row per
-    /// particle or contact and snapshot; vector columns split into _x, _y, _z with units).
     /// The paper's figures from the logs of a sweep (or of one run): PNG and SVG of Figs. 2-8
     /// (sub-network deviators against p, s_D and F_dev against mu_p, force PDFs overall and
     /// along the strain-rate eigendirections, log-linear insets) and an omega/Omega map of the
     /// (r, z) bins for every mu_p. Text uses the bundled DejaVu Sans (no system fonts).
     Figures {
-        /// Logs (grouped by mu_p as for `sweep`).
+        /// Logs (grouped into runs by (mu_p, dt) as for `sweep`).
         #[arg(required = true)]
         logs: Vec<PathBuf>,
         /// Output folder.
@@ -204,6 +205,8 @@ enum Command {
         #[arg(long, default_value_t = 6.0)]
         cutaway: f64,
     },
+    /// Write particle states or contacts of chosen snapshots to CSV or Parquet (one row per
+    /// particle or contact and snapshot; vector columns split into _x, _y, _z with units).
     Export {
         /// Log file (MCAP).
         log: PathBuf,
