@@ -9,7 +9,9 @@
 //!   overall, one line per μ_p, log-linear inset;
 //! - fig7, fig8: P(f_n*) and P(f_t*) along the compressive (red) and tensile (blue) directions
 //!   and overall (green), one panel per μ_p;
-//! - band-map-mu-X: ω/Ω in the (r, z) bins with the fitted R_c(z) and the band bins outlined.
+//! - band-map-mu-X: ω/Ω in the (r, z) bins with the fitted R_c(z) and the band bins outlined;
+//! - band-3d-mu-X: the particles of the window's last snapshot in 3D, coloured by ω/Ω as in the
+//!   Rerun recording (`analyze rerun`).
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -418,6 +420,74 @@ where
     Ok(())
 }
 
+/// The particles of one snapshot for the 3D preview: position [m], ω/Ω, glued.
+#[derive(Debug, Clone, Default)]
+pub struct Snapshot3d {
+    pub time_s: f64,
+    pub points: Vec<([f64; 3], f64, bool)>,
+}
+
+/// Reads the last snapshot of the run's window for `band_3d`.
+pub fn last_snapshot(res: &RunResult) -> anyhow::Result<Snapshot3d> {
+    let (_, _, _, statics) = crate::analysis::setup(&res.index, &crate::analysis::Options::default())?;
+    let omega = res.params.omega_drive_rad_per_s.unwrap_or(f64::NAN);
+    let last = res.window.to_s;
+    let window = crate::analysis::Window { from_s: last, to_s: last, ..res.window };
+    let mut out = Snapshot3d::default();
+    crate::analysis::for_each_snapshot(&res.index, &window, 1, |_, s, _| {
+        out.time_s = s.time_s;
+        out.points.clear();
+        for (k, &id) in s.id.iter().enumerate() {
+            let p = [s.position_m[3 * k], s.position_m[3 * k + 1], s.position_m[3 * k + 2]];
+            let (vx, vy) = (s.velocity_m_per_s[3 * k], s.velocity_m_per_s[3 * k + 1]);
+            let r2 = p[0] * p[0] + p[1] * p[1];
+            let w = if r2 > 0.0 { (-p[1] * vx + p[0] * vy) / r2 / omega } else { 0.0 };
+            out.points.push((p, w, statics.glued.get(id as usize).copied().unwrap_or(false)));
+        }
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// A 3D view of the cell in the last snapshot: free particles coloured by ω/Ω as in the Rerun
+/// recording (`analyze rerun`), glued particles grey; drawn far to near.
+fn band_3d<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunFigures, snap: &Snapshot3d) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let mm = 1e3;
+    let sb = run.res.index.scene.split_bottom.unwrap_or_default();
+    let (r1, top) = (sb.r_outer_m * mm, (run.res.grid.z0 + run.res.grid.nz as f64 * run.res.grid.dz) * mm);
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!("{}, t = {:.2} s: particles coloured by ω/Ω (glued grey)", mu_label(run.res.index.mu), snap.time_s),
+            (FONT, 18),
+        )
+        .margin(10)
+        .margin_top(45)
+        .build_cartesian_3d(0.0..r1, 0.0..top.max(0.5 * r1), 0.0..r1)
+        .map_err(err)?;
+    chart.with_projection(|mut p| {
+        p.pitch = 0.7;
+        p.yaw = 0.8;
+        p.scale = 0.9;
+        p.into_matrix()
+    });
+    chart.configure_axes().label_style((FONT, 12)).draw().map_err(err)?;
+    // plotters' 3D axes: x and z horizontal, y up; ours: x, y horizontal, z up.
+    let mut pts: Vec<&([f64; 3], f64, bool)> = snap.points.iter().collect();
+    pts.sort_by(|a, b| (b.0[0] + b.0[1]).total_cmp(&(a.0[0] + a.0[1])));
+    chart
+        .draw_series(pts.iter().map(|(p, w, glued)| {
+            let c = if *glued { RGBColor(150, 150, 150) } else { colour_map(*w) };
+            Circle::new((p[0] * mm, p[2] * mm, p[1] * mm), 2, c.filled())
+        }))
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
 /// Renders `draw` into NAME.png and NAME.svg under `dir`.
 macro_rules! both {
     ($dir:expr, $name:expr, $size:expr, $out:expr, |$root:ident| $body:expr) => {{
@@ -477,6 +547,9 @@ pub fn draw_all(runs: &[RunFigures], dir: &Path) -> anyhow::Result<Vec<PathBuf>>
     for r in runs {
         let name = format!("band-map-mu-{}", r.res.index.mu);
         both!(dir, name, (900u32, 520u32), out, |root| band_map(&root, r));
+        let snap = last_snapshot(&r.res)?;
+        let name = format!("band-3d-mu-{}", r.res.index.mu);
+        both!(dir, name, (900u32, 700u32), out, |root| band_3d(&root, r, &snap));
     }
     Ok(out)
 }

@@ -83,7 +83,7 @@ fn demo_logs_to_sweep_table_and_figures() {
     assert_eq!(text.lines().count(), 3, "header and two rows");
     assert!(text.starts_with("mu_p,dt_s,tc_over_dt,snapshots,") && std::fs::metadata(&parquet).unwrap().len() > 1000);
     let files = draw_all(&runs, &dir.path().join("figures")).unwrap();
-    assert_eq!(files.len(), 2 * (9 + 2));
+    assert_eq!(files.len(), 2 * (9 + 2 * 2));
     for f in &files {
         let name = f.file_name().unwrap().to_str().unwrap();
         if name.ends_with(".png") {
@@ -91,6 +91,8 @@ fn demo_logs_to_sweep_table_and_figures() {
                 (1200, 800)
             } else if name.starts_with("band-map") {
                 (900, 520)
+            } else if name.starts_with("band-3d") {
+                (900, 700)
             } else {
                 (900, 640)
             };
