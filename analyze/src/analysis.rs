@@ -8,7 +8,7 @@
 //!    they fall in (`cg`).
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use shearcell_proto::{LogReader, Topic, v1};
@@ -398,13 +398,4 @@ pub fn audit_residual(index: &RunIndex) -> f64 {
         (Some(a), Some(b)) if b.2 > a.2 => (b.1 - a.1).abs() / (b.2 - a.2),
         _ => f64::NAN,
     }
-}
-
-/// Name used in messages.
-pub fn run_name(index: &RunIndex) -> String {
-    index.logs.iter().map(|l| l.display().to_string()).collect::<Vec<_>>().join(" + ")
-}
-
-pub fn path_list(p: &[&Path]) -> Vec<PathBuf> {
-    p.iter().map(|x| x.to_path_buf()).collect()
 }

@@ -1,8 +1,6 @@
 //! Toroidal (r, z) bins over the cell's sector: bin (i, k) holds the points with
 //! r0 + i·dr ≤ r < r0 + (i+1)·dr and z0 + k·dz ≤ z < z0 + (k+1)·dz at any angle of the sector.
 
-use std::f64::consts::PI;
-
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grid {
     /// Inner radius [m] and radial bin width [m], number of radial bins.
@@ -89,15 +87,12 @@ impl Grid {
         let (a, c) = (self.r0 + i as f64 * self.dr, self.r0 + (i + 1) as f64 * self.dr);
         0.5 * self.sector_rad * (c * c - a * a) * self.dz
     }
-
-    /// Whether the grid spans a full ring.
-    pub fn full_ring(&self) -> bool {
-        (self.sector_rad - 2.0 * PI).abs() < 1e-9
-    }
 }
 
 #[cfg(test)]
 mod tests {
+    use std::f64::consts::PI;
+
     use super::*;
 
     #[test]
