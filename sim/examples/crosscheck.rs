@@ -38,16 +38,10 @@ fn forces_csv(sim: &Simulation, path: &PathBuf) -> anyhow::Result<()> {
             }
         }
     }
-    let stride = sim.wall_stride();
-    for i in 0..n {
-        for w in 0..sim.walls.len() {
-            let o = &sim.wall_out[i * stride + w];
-            if o.touching {
-                scale[i] += (o.f_normal + o.f_tangential).length();
-                on_wall[i] = true;
-                flag[i] |= o.sliding && sim.step == 0;
-            }
-        }
+    for (i, _, o) in sim.wall_contacts() {
+        scale[i] += (o.f_normal + o.f_tangential).length();
+        on_wall[i] = true;
+        flag[i] |= o.sliding && sim.step == 0;
     }
     let mut f =
         std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("create {}", path.display()))?);

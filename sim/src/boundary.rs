@@ -21,19 +21,27 @@ impl PeriodicBox {
     }
 
     /// The separation vector `d` replaced by its nearest periodic image.
-    #[inline]
-    pub fn min_image(&self, mut d: DVec3) -> DVec3 {
-        for k in 0..3 {
-            if self.periodic[k] {
-                let l = self.len[k];
-                if d[k] > 0.5 * l {
-                    d[k] -= l;
-                } else if d[k] < -0.5 * l {
-                    d[k] += l;
-                }
+    #[inline(always)]
+    pub fn min_image(&self, d: DVec3) -> DVec3 {
+        // Written out per axis: an indexed loop over the components costs several times more in
+        // the pair loop, where this runs once per pair and step.
+        #[inline(always)]
+        fn nearest(x: f64, l: f64, periodic: bool) -> f64 {
+            if !periodic {
+                x
+            } else if x > 0.5 * l {
+                x - l
+            } else if x < -0.5 * l {
+                x + l
+            } else {
+                x
             }
         }
-        d
+        DVec3::new(
+            nearest(d.x, self.len.x, self.periodic[0]),
+            nearest(d.y, self.len.y, self.periodic[1]),
+            nearest(d.z, self.len.z, self.periodic[2]),
+        )
     }
 
     /// `p` wrapped into the box along the periodic axes (particles move far less than a box

@@ -17,10 +17,16 @@ use rayon::prelude::*;
 
 use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::{Law, SpinSprings, contact_velocity, energy, pair_geometry, reduced_radius};
-use crate::neighbor::{FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, PairList, PairOut};
+use crate::neighbor::{FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, PairForce, PairList, PairOut, spatial_order};
 use crate::rng::Rng;
 use crate::state::{Kind, Particles};
-use crate::walls::{Motion, Wall, WallOut, WallSprings};
+use crate::walls::{Motion, Wall, WallContact, WallOut};
+
+/// The particles are put into a spatial (Morton) order at the start of every step whose number
+/// is a multiple of this (as LAMMPS `atom_modify sort`, whose default is also 1000 steps): a
+/// fixed schedule, so that a run resumed from a checkpoint (which stores the storage order)
+/// sorts at the same steps and stays bit-identical.
+pub const SORT_EVERY_STEPS: u64 = 1000;
 
 /// Everything that evolves, plus the constants of the step.
 #[derive(Debug, Clone)]
@@ -36,11 +42,11 @@ pub struct Simulation {
     pub gravity: DVec3,
     pub walls: Vec<Wall>,
     /// Springs of particle p on wall w at `p * wall_stride + w`.
-    pub wall_springs: Vec<WallSprings>,
+    pub wall_springs: Vec<DVec3>,
+    /// Rolling and torsion springs on the walls, laid out as `wall_springs`; empty unless the
+    /// law has rolling or torsion resistance.
+    pub wall_spin: Vec<SpinSprings>,
     pub wall_out: Vec<WallOut>,
-    /// Energy audit of the last step per particle, summed over its walls [J]: dissipated, and
-    /// work done by the walls.
-    pub wall_energy: Vec<[f64; 2]>,
     /// Running energy audit (checkpointed).
     pub audit: EnergyAudit,
     pub pbc: PeriodicBox,
@@ -112,23 +118,16 @@ fn gravity_work(p: &Particles, g: DVec3, dt: f64) -> f64 {
     partial.iter().sum()
 }
 
-/// Dissipation and prescribed work of the pairs that touched or opened in the last step,
-/// summed deterministically.
-fn pair_energy_sums(flags: &[u8], energy: &[[f64; 2]]) -> (f64, f64) {
-    const BLOCK: usize = 4096;
-    let partial: Vec<(f64, f64)> = flags
-        .par_chunks(BLOCK)
-        .zip(energy.par_chunks(BLOCK))
-        .map(|(f, e)| f.iter().zip(e).filter(|(f, _)| **f != 0).fold((0.0, 0.0), |(d, w), (_, e)| (d + e[0], w + e[1])))
-        .collect();
-    partial.iter().fold((0.0, 0.0), |(d, w), p| (d + p.0, w + p.1))
-}
-
 /// Deterministic sum for any thread count: fixed blocks summed in parallel, then in order.
 fn block_sum<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
     const BLOCK: usize = 4096;
     let partial: Vec<f64> = items.par_chunks(BLOCK).map(|c| c.iter().map(&f).sum::<f64>()).collect();
     partial.iter().sum()
+}
+
+/// `v` holds `stride` entries per particle; returns them with particle `order[s]` at slot `s`.
+fn reorder_strided<T: Copy>(v: &[T], order: &[u32], stride: usize) -> Vec<T> {
+    order.iter().flat_map(|&o| v[o as usize * stride..(o as usize + 1) * stride].iter().copied()).collect()
 }
 
 /// Accumulated wall-clock time per phase of the step [s].
@@ -164,9 +163,9 @@ impl Simulation {
             step: 0,
             gravity,
             walls,
-            wall_springs: vec![WallSprings::default(); n * stride],
+            wall_springs: vec![DVec3::ZERO; n * stride],
+            wall_spin: vec![SpinSprings::default(); if law.has_spin_resistance() { n * stride } else { 0 }],
             wall_out: vec![WallOut::default(); n * stride],
-            wall_energy: vec![[0.0; 2]; n],
             audit: EnergyAudit::default(),
             pbc,
             sector: None,
@@ -246,8 +245,39 @@ impl Simulation {
         self.forces_valid = true;
     }
 
+    /// Puts the particles into a spatially coherent order (`neighbor::spatial_order` on cells
+    /// of the interaction range) and rebuilds the pair list; the dynamics are unchanged up to
+    /// the order of floating-point sums.
+    pub fn sort_spatially(&mut self) {
+        let reach = 2.0 * self.particles.radius_max() + self.pairs.skin;
+        let order = spatial_order(&self.particles.pos, reach);
+        self.apply_order(&order);
+    }
+
+    /// Reorders every per-particle array so that new slot `s` holds old slot `order[s]`
+    /// (particles, wall springs and outputs, pair springs), then rebuilds the pair list.
+    pub fn apply_order(&mut self, order: &[u32]) {
+        let n = self.particles.len();
+        let mut inverse = vec![0u32; n];
+        for (new, &old) in order.iter().enumerate() {
+            inverse[old as usize] = new as u32;
+        }
+        self.particles.permute(order);
+        let stride = self.wall_stride();
+        self.wall_springs = reorder_strided(&self.wall_springs, order, stride);
+        if !self.wall_spin.is_empty() {
+            self.wall_spin = reorder_strided(&self.wall_spin, order, stride);
+        }
+        self.wall_out = reorder_strided(&self.wall_out, order, stride);
+        self.pairs.permute(&inverse, self.sector.as_ref());
+        self.rebuild_pairs();
+    }
+
     /// Advances one time step.
     pub fn step(&mut self) {
+        if self.step.is_multiple_of(SORT_EVERY_STEPS) {
+            self.sort_spatially();
+        }
         self.ensure_forces();
         let h = 0.5 * self.dt;
         let t0 = Instant::now();
@@ -285,8 +315,9 @@ impl Simulation {
             + (p.radius.capacity() + p.mass.capacity() + p.inv_mass.capacity() + p.inv_inertia.capacity()) * 8
             + p.kind.capacity() * size_of::<Kind>();
         let pairs = self.pairs.memory_bytes();
-        let walls =
-            self.wall_springs.capacity() * size_of::<WallSprings>() + self.wall_out.capacity() * size_of::<WallOut>();
+        let walls = self.wall_springs.capacity() * size_of::<DVec3>()
+            + self.wall_spin.capacity() * size_of::<SpinSprings>()
+            + self.wall_out.capacity() * size_of::<WallOut>();
         particles + pairs + walls
     }
 
@@ -365,9 +396,13 @@ impl Simulation {
             p.force[i] = sector.rotate(p.force[i], -k);
             p.torque[i] = sector.rotate(p.torque[i], -k);
             for s in &mut self.wall_springs[i * stride..(i + 1) * stride] {
-                s.tangential = sector.rotate(s.tangential, -k);
-                s.spin.rolling = sector.rotate(s.spin.rolling, -k);
-                s.spin.torsion = sector.rotate(s.spin.torsion, -k);
+                *s = sector.rotate(*s, -k);
+            }
+            if let Some(spins) = self.wall_spin.get_mut(i * stride..(i + 1) * stride) {
+                for s in spins {
+                    s.rolling = sector.rotate(s.rolling, -k);
+                    s.torsion = sector.rotate(s.torsion, -k);
+                }
             }
             self.pairs.on_wrap(i, k, sector);
         }
@@ -381,132 +416,120 @@ impl Simulation {
 
     /// Forces and torques with the springs advanced by v_t `spring_dt` before the Coulomb cut
     /// (`spring_dt` = dt within a step, 0 for an evaluation at an instant already integrated).
+    ///
+    /// Phase 1, in fixed blocks of particles: each particle evaluates the pairs it owns (as i,
+    /// a contiguous range of slots), updating their springs and summing their forces on itself,
+    /// then its walls and gravity; the pair's force and j's torque stay in the slot. Phase 2:
+    /// each particle adds the pairs where it is j, in ascending i order. Both sums have a fixed
+    /// order, and the energy audit is summed per block in block order: the result is the same
+    /// for any thread count.
     pub fn evaluate_forces(&mut self, spring_dt: f64) {
+        const BLOCK: usize = 256;
         let law = self.law;
         let dt = spring_dt;
         let geo = PairFrame { pbc: self.pbc, sector: self.sector };
-        let p = &self.particles;
-        // Phase 1: every pair slot computes its own force and updates its own springs.
-        let pairs = &mut self.pairs;
-        if !pairs.springs_enabled {
-            // No friction and no spin resistance: no springs to read or write.
-            pairs
-                .i
-                .par_iter()
-                .zip(pairs.j.par_iter())
-                .zip(pairs.image.par_iter())
-                .zip(pairs.flags.par_iter_mut().zip(pairs.energy.par_iter_mut()))
-                .zip(pairs.force.par_iter_mut().zip(pairs.torque_i.par_iter_mut().zip(pairs.torque_j.par_iter_mut())))
-                .for_each(|((((&i, &j), &image), (flags, energy)), (force, (ti, tj)))| {
-                    let mut none = DVec3::ZERO;
-                    let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), &mut none, None, dt);
-                    store_pair(r, flags, energy, force, ti, tj);
-                });
-        } else {
-            let zipped = pairs
-                .i
-                .par_iter()
-                .zip(pairs.j.par_iter())
-                .zip(pairs.image.par_iter())
-                .zip(pairs.spring.par_iter_mut())
-                .zip(pairs.flags.par_iter_mut().zip(pairs.energy.par_iter_mut()))
-                .zip(pairs.force.par_iter_mut().zip(pairs.torque_i.par_iter_mut().zip(pairs.torque_j.par_iter_mut())));
-            if law.has_spin_resistance() {
-                zipped.zip(pairs.spin.par_iter_mut()).for_each(
-                    |((((((&i, &j), &image), spring), (flags, energy)), (force, (ti, tj))), spin)| {
-                        let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, Some(spin), dt);
-                        store_pair(r, flags, energy, force, ti, tj);
-                    },
-                );
-            } else {
-                zipped.for_each(|(((((&i, &j), &image), spring), (flags, energy)), (force, (ti, tj)))| {
-                    let r = pair_contact(&law, &geo, p, (i as usize, j as usize, image), spring, None, dt);
-                    store_pair(r, flags, energy, force, ti, tj);
-                });
-            }
-        }
-        // Phase 2: every particle gathers its pairs in CSR order, then its walls and gravity.
         let stride = self.walls.len().max(1);
-        let nw = self.walls.len();
         let walls = &self.walls;
         let gravity = self.gravity;
-        let pairs = &self.pairs;
-        let sector = self.sector;
+        let n = self.particles.len();
         let p = &mut self.particles;
-        let (pos, vel, omega, radius, mass, inv_mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass, &p.inv_mass);
-        p.force
-            .par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .zip(self.wall_springs.par_chunks_mut(stride).zip(self.wall_out.par_chunks_mut(stride)))
-            .zip(self.wall_energy.par_iter_mut())
+        let pairs = &mut self.pairs;
+        let bounds: Vec<usize> = (0..=n.div_ceil(BLOCK)).map(|b| pairs.row[(b * BLOCK).min(n)] as usize).collect();
+        let wall_bounds: Vec<usize> = (0..=n.div_ceil(BLOCK)).map(|b| (b * BLOCK).min(n) * stride).collect();
+        let wall_spins = split_rows(&mut self.wall_spin, &wall_bounds);
+        let (row, jj, image) = (&pairs.row, &pairs.j, &pairs.image);
+        let blocks = split_rows(&mut pairs.spring, &bounds)
+            .into_par_iter()
+            .zip(split_rows(&mut pairs.spin, &bounds))
+            .zip(split_rows(&mut pairs.flags, &bounds).into_par_iter().zip(split_rows(&mut pairs.results, &bounds)));
+        let state = StateView {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+            mass: &p.mass,
+            inv_mass: &p.inv_mass,
+        };
+        let audit: Vec<[f64; 2]> = p
+            .force
+            .par_chunks_mut(BLOCK)
+            .zip(p.torque.par_chunks_mut(BLOCK))
+            .zip(self.wall_springs.par_chunks_mut(BLOCK * stride).zip(self.wall_out.par_chunks_mut(BLOCK * stride)))
+            .zip(blocks.zip(wall_spins))
             .enumerate()
-            .for_each(|(a, (((force, torque), (wsprings, wouts)), wenergy))| {
+            .map(|(b, (((force, torque), (wsprings, wouts)), (((springs, spins), (flags, results)), wspins)))| {
+                let first_pair = bounds[b];
                 let mut audit = [0.0; 2];
-                let mut f = mass[a] * gravity;
-                let mut t = DVec3::ZERO;
-                for &e in &pairs.entries[pairs.offsets[a] as usize..pairs.offsets[a + 1] as usize] {
-                    let k = (e >> 1) as usize;
-                    if pairs.flags[k] & FLAG_TOUCHING == 0 {
-                        continue;
-                    }
-                    if e & 1 == 0 {
-                        f += pairs.force[k];
-                        t += pairs.torque_i[k];
-                    } else if pairs.image[k] == 0 {
-                        f -= pairs.force[k];
-                        t += pairs.torque_j[k];
-                    } else {
-                        // The pair was evaluated with this particle's image rotated by image Θ;
-                        // bring its force and torque back into the particle's frame.
-                        let sec = sector.as_ref().expect("pair image without a sector");
-                        let back = -(pairs.image[k] as i32);
-                        f -= sec.rotate(pairs.force[k], back);
-                        t += sec.rotate(pairs.torque_j[k], back);
-                    }
-                }
-                for w in 0..nw {
-                    let wall = &walls[w];
-                    match wall.geometry(pos[a], radius[a]) {
-                        None => {
-                            audit[0] += energy::dropped_spring(&law, wsprings[w].tangential);
-                            wsprings[w] = WallSprings::default();
-                            wouts[w] = WallOut::default();
-                        }
-                        Some(g) => {
-                            let cp = pos[a] - g.lever_i * g.n;
-                            let v_ij = contact_velocity(&g, vel[a], wall.velocity_at(cp), omega[a], DVec3::ZERO);
-                            let r = law.evaluate(&g, v_ij, wsprings[w].tangential, dt);
-                            audit[0] += energy::dissipated(&law, &g, v_ij, wsprings[w].tangential, &r, dt);
-                            audit[1] += (r.f_normal + r.f_tangential).dot(wall.velocity_at(cp)) * dt;
-                            wsprings[w].tangential = r.spring;
-                            if law.has_spin_resistance() {
-                                let fn_mag = r.f_normal.dot(g.n);
-                                let w_rel = omega[a] - wall.spin_at(cp);
-                                t += law.spin_torque(&g, radius[a], w_rel, fn_mag, &mut wsprings[w].spin, dt);
+                for (l, (f_out, t_out)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                    let a = b * BLOCK + l;
+                    let mut f = state.mass[a] * gravity;
+                    let mut t = DVec3::ZERO;
+                    for k in row[a] as usize..row[a + 1] as usize {
+                        let kl = k - first_pair;
+                        let mut none = DVec3::ZERO;
+                        let spring = springs.get_mut(kl).unwrap_or(&mut none);
+                        let r = pair_contact(
+                            &law,
+                            &geo,
+                            &state,
+                            (a, jj[k] as usize, image[k]),
+                            spring,
+                            spins.get_mut(kl),
+                            dt,
+                        );
+                        audit[0] += r.dissipated;
+                        audit[1] += r.work;
+                        match r.result {
+                            None => flags[kl] = if r.dissipated != 0.0 { FLAG_OPENED } else { 0 },
+                            Some(c) => {
+                                flags[kl] = FLAG_TOUCHING | if c.sliding { FLAG_SLIDING } else { 0 };
+                                results[kl] = PairForce { force: c.force, torque_j: c.torque_j };
+                                f += c.force;
+                                t += c.torque_i;
                             }
-                            wouts[w] = WallOut {
-                                touching: true,
-                                sliding: r.sliding,
-                                overlap: g.overlap,
-                                n: g.n,
-                                f_normal: r.f_normal,
-                                f_tangential: r.f_tangential,
-                            };
-                            f += r.f_normal + r.f_tangential;
-                            t += r.torque_i;
                         }
                     }
+                    let ws = &mut wsprings[l * stride..(l + 1) * stride];
+                    let wo = &mut wouts[l * stride..(l + 1) * stride];
+                    let wspin = wspins.get_mut(l * stride..(l + 1) * stride).unwrap_or_default();
+                    let w_audit = wall_contacts(&law, walls, &state, a, (ws, wspin, wo), &mut f, &mut t, dt);
+                    if state.inv_mass[a] != 0.0 {
+                        audit[0] += w_audit[0];
+                        audit[1] += w_audit[1];
+                    }
+                    *f_out = f;
+                    *t_out = t;
                 }
-                *force = f;
-                *torque = t;
-                *wenergy = if inv_mass[a] != 0.0 { audit } else { [0.0; 2] };
-            });
+                audit
+            })
+            .collect();
+        // Phase 2: the pairs where each particle is j.
+        let sector = self.sector;
+        let pairs = &self.pairs;
+        p.force.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().for_each(|(a, (force, torque))| {
+            for &k in &pairs.col_entries[pairs.col_offsets[a] as usize..pairs.col_offsets[a + 1] as usize] {
+                let k = k as usize;
+                if pairs.flags[k] & FLAG_TOUCHING == 0 {
+                    continue;
+                }
+                let r = &pairs.results[k];
+                if pairs.image[k] == 0 {
+                    *force -= r.force;
+                    *torque += r.torque_j;
+                } else {
+                    // The pair was evaluated with this particle's image rotated by image Θ;
+                    // bring its force and torque back into the particle's frame.
+                    let sec = sector.as_ref().expect("pair image without a sector");
+                    let back = -(pairs.image[k] as i32);
+                    *force -= sec.rotate(r.force, back);
+                    *torque += sec.rotate(r.torque_j, back);
+                }
+            }
+        });
         if spring_dt > 0.0 {
-            let (d_pairs, w_pairs) = pair_energy_sums(&self.pairs.flags, &self.pairs.energy);
-            let d_walls = block_sum(&self.wall_energy, |e| e[0]);
-            let w_walls = block_sum(&self.wall_energy, |e| e[1]);
-            self.audit.dissipated += d_pairs + d_walls;
-            self.audit.work_walls += w_pairs + w_walls;
+            let (d, w) = audit.iter().fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
+            self.audit.dissipated += d;
+            self.audit.work_walls += w;
         }
         self.forces_valid = true;
     }
@@ -536,6 +559,37 @@ impl Simulation {
         self.pairs.view(k, &self.particles, &self.pbc, self.sector.as_ref())
     }
 
+    /// The contact of particle slot `i` with wall `w` as of the last force evaluation.
+    pub fn wall_view(&self, i: usize, w: usize) -> WallContact {
+        let o = self.wall_out[i * self.wall_stride() + w];
+        let geometry =
+            if o.touching { self.walls[w].geometry(self.particles.pos[i], self.particles.radius[i]) } else { None };
+        match geometry {
+            None => WallContact::default(),
+            Some(g) => {
+                let f_normal = o.force.dot(g.n) * g.n;
+                WallContact {
+                    touching: true,
+                    sliding: o.sliding,
+                    overlap: g.overlap,
+                    n: g.n,
+                    f_normal,
+                    f_tangential: o.force - f_normal,
+                }
+            }
+        }
+    }
+
+    /// Wall contacts touching in the last evaluation, as (particle slot, wall, contact).
+    pub fn wall_contacts(&self) -> impl Iterator<Item = (usize, usize, WallContact)> + '_ {
+        let stride = self.wall_stride();
+        self.wall_out
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.touching)
+            .map(move |(k, _)| (k / stride, k % stride, self.wall_view(k / stride, k % stride)))
+    }
+
     /// Number of touching contacts (pairs and walls).
     pub fn contact_count(&self) -> usize {
         self.pairs.touching_count() + self.wall_out.iter().filter(|o| o.touching).count()
@@ -548,7 +602,7 @@ impl Simulation {
             .filter(|&k| self.pairs.touching(k))
             .map(|k| 0.5 * kn * self.pair_view(k).overlap.powi(2))
             .sum();
-        let pw: f64 = self.wall_out.iter().filter(|o| o.touching).map(|o| 0.5 * kn * o.overlap * o.overlap).sum();
+        let pw: f64 = self.wall_contacts().map(|(_, _, o)| 0.5 * kn * o.overlap * o.overlap).sum();
         pp + pw
     }
 
@@ -556,7 +610,7 @@ impl Simulation {
     pub fn elastic_tangential(&self) -> f64 {
         let kt = self.law.tangential.kt;
         let pp: f64 = self.pairs.spring.iter().map(|s| 0.5 * kt * s.length_squared()).sum();
-        let pw: f64 = self.wall_springs.iter().map(|s| 0.5 * kt * s.tangential.length_squared()).sum();
+        let pw: f64 = self.wall_springs.iter().map(|s| 0.5 * kt * s.length_squared()).sum();
         pp + pw
     }
 
@@ -576,16 +630,83 @@ impl Simulation {
                 self.pair_view(k).overlap / p.radius[self.pairs.i[k] as usize].min(p.radius[self.pairs.j[k] as usize])
             })
             .fold(0.0, f64::max);
-        let stride = self.wall_stride();
-        let pw = self
-            .wall_out
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| o.touching)
-            .map(|(k, o)| o.overlap / p.radius[k / stride])
-            .fold(0.0, f64::max);
+        let pw = self.wall_contacts().map(|(i, _, o)| o.overlap / p.radius[i]).fold(0.0, f64::max);
         pp.max(pw)
     }
+}
+
+/// The particle state a force evaluation reads (while it writes forces and torques).
+#[derive(Debug, Clone, Copy)]
+struct StateView<'a> {
+    pos: &'a [DVec3],
+    vel: &'a [DVec3],
+    omega: &'a [DVec3],
+    radius: &'a [f64],
+    mass: &'a [f64],
+    inv_mass: &'a [f64],
+}
+
+/// Splits `v` into the consecutive pieces `bounds[b]..bounds[b + 1]` (all empty when `v` is,
+/// for arrays that a law does not use).
+fn split_rows<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(bounds.len().saturating_sub(1));
+    for w in bounds.windows(2) {
+        let len = if v.is_empty() { 0 } else { w[1] - w[0] };
+        let (head, tail) = std::mem::take(&mut v).split_at_mut(len);
+        out.push(head);
+        v = tail;
+    }
+    out
+}
+
+/// Contacts of particle `a` with every wall: adds their forces and torques to `f`, `t`, updates
+/// the wall springs `ws` (and spin springs `wspin`, empty without spin resistance) and outputs
+/// `wo` (one per wall); returns the energy audit [J]: dissipated, work done by the walls.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn wall_contacts(
+    law: &Law,
+    walls: &[Wall],
+    p: &StateView<'_>,
+    a: usize,
+    (ws, wspin, wo): (&mut [DVec3], &mut [SpinSprings], &mut [WallOut]),
+    f: &mut DVec3,
+    t: &mut DVec3,
+    dt: f64,
+) -> [f64; 2] {
+    let mut audit = [0.0; 2];
+    for (w, wall) in walls.iter().enumerate() {
+        match wall.geometry(p.pos[a], p.radius[a]) {
+            None => {
+                if ws[w] != DVec3::ZERO {
+                    audit[0] += energy::dropped_spring(law, ws[w]);
+                    ws[w] = DVec3::ZERO;
+                }
+                if let Some(s) = wspin.get_mut(w) {
+                    *s = SpinSprings::default();
+                }
+                wo[w] = WallOut::default();
+            }
+            Some(g) => {
+                let cp = p.pos[a] - g.lever_i * g.n;
+                let v_wall = wall.velocity_at(cp);
+                let v_ij = contact_velocity(&g, p.vel[a], v_wall, p.omega[a], DVec3::ZERO);
+                let (r, dissipated) = law.evaluate_with_energy(&g, v_ij, ws[w], dt);
+                audit[0] += dissipated;
+                audit[1] += (r.f_normal + r.f_tangential).dot(v_wall) * dt;
+                ws[w] = r.spring;
+                if law.has_spin_resistance() {
+                    let fn_mag = r.f_normal.dot(g.n);
+                    let w_rel = p.omega[a] - wall.spin_at(cp);
+                    *t += law.spin_torque(&g, p.radius[a], w_rel, fn_mag, &mut wspin[w], dt);
+                }
+                wo[w] = WallOut { touching: true, sliding: r.sliding, force: r.f_normal + r.f_tangential };
+                *f += r.f_normal + r.f_tangential;
+                *t += r.torque_i;
+            }
+        }
+    }
+    audit
 }
 
 /// The periodicity a pair is evaluated in.
@@ -598,11 +719,11 @@ struct PairFrame {
 /// One particle pair's contact at the current state: force, torques, updated springs, all in
 /// i's frame (j enters as its image rotated by `image` Θ). Returns an empty result (and zeroes
 /// the springs) when the pair does not touch.
-#[inline]
+#[inline(always)]
 fn pair_contact(
     law: &Law,
     frame: &PairFrame,
-    p: &Particles,
+    p: &StateView<'_>,
     (i, j, image): (usize, usize, i8),
     spring: &mut DVec3,
     spin: Option<&mut SpinSprings>,
@@ -625,8 +746,7 @@ fn pair_contact(
         return PairStep { result: None, dissipated, work: 0.0 };
     };
     let v_ij = contact_velocity(&g, p.vel[i], v_j, p.omega[i], w_j);
-    let r = law.evaluate(&g, v_ij, *spring, dt);
-    let dissipated = energy::dissipated(law, &g, v_ij, *spring, &r, dt);
+    let (r, dissipated) = law.evaluate_with_energy(&g, v_ij, *spring, dt);
     // Work done on the pair by a prescribed partner: the force times the velocity of that
     // partner's material at the contact point.
     let f = r.f_normal + r.f_tangential;
@@ -646,23 +766,6 @@ fn pair_contact(
         torque_j -= t;
     }
     PairStep { result: Some(PairResult { force: f, torque_i, torque_j, sliding: r.sliding }), dissipated, work }
-}
-
-/// Stores a pair's step into its slot (only the flags when it does not touch).
-#[inline]
-fn store_pair(r: PairStep, flags: &mut u8, energy: &mut [f64; 2], force: &mut DVec3, ti: &mut DVec3, tj: &mut DVec3) {
-    match r.result {
-        None => *flags = if r.dissipated != 0.0 { FLAG_OPENED } else { 0 },
-        Some(c) => {
-            *flags = FLAG_TOUCHING | if c.sliding { FLAG_SLIDING } else { 0 };
-            *force = c.force;
-            *ti = c.torque_i;
-            *tj = c.torque_j;
-        }
-    }
-    if *flags != 0 {
-        *energy = [r.dissipated, r.work];
-    }
 }
 
 /// A pair's step: its contact (if touching) and its energy audit [J].

@@ -4,9 +4,10 @@
 //! sorted by (i, j); it is rebuilt when any particle has moved more than half the skin since,
 //! so no contact can be missed in between (safe for any polydispersity: the cell size is
 //! 2 a_max + skin). Each pair slot carries its tangential spring; on a rebuild the springs are
-//! carried to the new list by a merge of the two sorted lists (no search per contact). A CSR
-//! index lists, for every particle, the pair slots it belongs to in ascending partner order,
-//! so the per-particle force sum has a fixed order whatever the thread count.
+//! carried to the new list by a merge of the two sorted lists (no search per contact). Since the
+//! list is sorted by i, the pairs a particle owns (as i) are one contiguous range (`row`); a CSR
+//! index (`col_offsets`, `col_entries`) lists the pairs where it is j, in ascending i order, so
+//! every per-particle force sum has a fixed order whatever the thread count.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -31,28 +32,33 @@ pub struct PairList {
     pub spin_enabled: bool,
     /// Keep tangential springs (off without friction and spin resistance: `spring` is empty).
     pub springs_enabled: bool,
-    /// Results of the last force evaluation, one entry per pair slot, as separate arrays so
-    /// that a pair that does not touch costs one byte (`flags`) per step:
-    /// `FLAG_TOUCHING | FLAG_SLIDING`.
+    /// Results of the last force evaluation, one entry per pair slot, kept apart so that a pair
+    /// that does not touch costs one byte (`flags`) per step: `FLAG_TOUCHING | FLAG_SLIDING`.
     pub flags: Vec<u8>,
-    /// Total contact force on i [N] (in i's frame), valid when touching.
-    pub force: Vec<DVec3>,
-    /// Torques on i and on j [N m] (j's in i's frame: rotate by −image Θ), valid when touching.
-    pub torque_i: Vec<DVec3>,
-    pub torque_j: Vec<DVec3>,
-    /// Energy audit of the last step per pair slot [J]: dissipated, and work done by a
-    /// prescribed partner (glued or fixed particle); valid when `FLAG_TOUCHING` or `FLAG_OPENED`.
-    pub energy: Vec<[f64; 2]>,
-    /// CSR: entries of particle p are `entries[offsets[p]..offsets[p + 1]]`, each
-    /// `pair_index << 1 | role` (role 0: p is i, 1: p is j).
-    pub offsets: Vec<u32>,
-    pub entries: Vec<u32>,
+    /// What j gathers from a touching pair (i has already summed it): force and torque.
+    pub results: Vec<PairForce>,
+    /// Pairs owned by particle p (as i): slots `row[p]..row[p + 1]`.
+    pub row: Vec<u32>,
+    /// CSR of the pairs where particle p is j: `col_entries[col_offsets[p]..col_offsets[p + 1]]`,
+    /// in ascending i order.
+    pub col_offsets: Vec<u32>,
+    pub col_entries: Vec<u32>,
     /// Positions at the last build.
     ref_pos: Vec<DVec3>,
     /// Skin [m].
     pub skin: f64,
     /// Number of builds so far.
     pub builds: u64,
+}
+
+/// A touching pair's force and j's torque from the last evaluation, in i's frame (rotate by
+/// −image Θ for j's).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PairForce {
+    /// Total contact force on i [N].
+    pub force: DVec3,
+    /// Torque on j [N m].
+    pub torque_j: DVec3,
 }
 
 /// `flags` bit: the pair touched in the last evaluation.
@@ -72,8 +78,6 @@ pub struct PairOut {
     pub n: DVec3,
     pub f_normal: DVec3,
     pub f_tangential: DVec3,
-    pub torque_i: DVec3,
-    pub torque_j: DVec3,
     /// Image index of j in this evaluation (forces on j are rotated back by −image Θ).
     pub image: i8,
 }
@@ -124,7 +128,7 @@ impl PairList {
         self.flags.iter().filter(|&&f| f & FLAG_TOUCHING != 0).count()
     }
 
-    /// Pair slot `k` as of the last evaluation: stored force and torques, normal and overlap
+    /// Pair slot `k` as of the last evaluation: the stored force, normal and overlap
     /// recomputed from the current positions (unchanged since the evaluation), the force split
     /// into its normal and tangential parts.
     pub fn view(&self, k: usize, particles: &Particles, pbc: &PeriodicBox, sector: Option<&Sector>) -> PairOut {
@@ -139,16 +143,15 @@ impl PairList {
         let r = pbc.min_image(particles.pos[i] - x_j);
         let d = r.length();
         let n = r / d;
-        let f_normal = self.force[k].dot(n) * n;
+        let force = self.results[k].force;
+        let f_normal = force.dot(n) * n;
         PairOut {
             touching: true,
             sliding: self.flags[k] & FLAG_SLIDING != 0,
             overlap: particles.radius[i] + particles.radius[j] - d,
             n,
             f_normal,
-            f_tangential: self.force[k] - f_normal,
-            torque_i: self.torque_i[k],
-            torque_j: self.torque_j[k],
+            f_tangential: force - f_normal,
             image: self.image[k],
         }
     }
@@ -162,9 +165,8 @@ impl PairList {
             + (self.spring.capacity() + self.ref_pos.capacity()) * size_of::<DVec3>()
             + self.spin.capacity() * size_of::<SpinSprings>()
             + self.flags.capacity()
-            + (self.force.capacity() + self.torque_i.capacity() + self.torque_j.capacity()) * size_of::<DVec3>()
-            + self.energy.capacity() * 16
-            + (self.offsets.capacity() + self.entries.capacity()) * 4
+            + self.results.capacity() * size_of::<PairForce>()
+            + (self.row.capacity() + self.col_offsets.capacity() + self.col_entries.capacity()) * 4
     }
 
     pub fn is_empty(&self) -> bool {
@@ -188,7 +190,7 @@ impl PairList {
             return true;
         }
         let limit2 = 0.25 * self.skin * self.skin;
-        particles.pos.iter().zip(&self.ref_pos).any(|(p, r)| pbc.min_image(*p - *r).length_squared() > limit2)
+        particles.pos.par_iter().zip(&self.ref_pos).any(|(p, r)| pbc.min_image(*p - *r).length_squared() > limit2)
     }
 
     /// Rebuilds the list from the current positions, carrying springs of surviving pairs.
@@ -289,11 +291,8 @@ impl PairList {
         self.spin = new_spin;
         let m = self.i.len();
         self.flags = vec![0; m];
-        self.force = vec![DVec3::ZERO; m];
-        self.torque_i = vec![DVec3::ZERO; m];
-        self.torque_j = vec![DVec3::ZERO; m];
-        self.energy = vec![[0.0; 2]; m];
-        self.build_csr(n);
+        self.results = vec![PairForce::default(); m];
+        self.build_index(n);
         self.ref_pos.clone_from(&particles.pos);
         self.builds += 1;
     }
@@ -322,51 +321,131 @@ impl PairList {
     /// by −k Θ. Rotates the springs it owns (pairs where it is i; springs live in i's frame),
     /// shifts the image index of all its pairs and its reference position.
     pub fn on_wrap(&mut self, p: usize, k: i32, sector: &Sector) {
-        for &e in &self.entries[self.offsets[p] as usize..self.offsets[p + 1] as usize] {
-            let pair = (e >> 1) as usize;
-            if e & 1 == 0 {
-                self.image[pair] -= k as i8;
-                if self.springs_enabled {
-                    self.spring[pair] = sector.rotate(self.spring[pair], -k);
-                }
-                if self.spin_enabled {
-                    let s = &mut self.spin[pair];
-                    s.rolling = sector.rotate(s.rolling, -k);
-                    s.torsion = sector.rotate(s.torsion, -k);
-                }
-            } else {
-                self.image[pair] += k as i8;
+        for pair in self.row[p] as usize..self.row[p + 1] as usize {
+            self.image[pair] -= k as i8;
+            if self.springs_enabled {
+                self.spring[pair] = sector.rotate(self.spring[pair], -k);
             }
+            if self.spin_enabled {
+                let s = &mut self.spin[pair];
+                s.rolling = sector.rotate(s.rolling, -k);
+                s.torsion = sector.rotate(s.torsion, -k);
+            }
+        }
+        for &pair in &self.col_entries[self.col_offsets[p] as usize..self.col_offsets[p + 1] as usize] {
+            self.image[pair as usize] += k as i8;
         }
         if let Some(r) = self.ref_pos.get_mut(p) {
             *r = sector.rotate(*r, -k);
         }
     }
 
-    fn build_csr(&mut self, n: usize) {
-        let mut counts = vec![0u32; n + 1];
-        for k in 0..self.i.len() {
-            counts[self.i[k] as usize] += 1;
-            counts[self.j[k] as usize] += 1;
+    /// The particles were reordered (`new slot = inverse[old slot]`): carries every pair's
+    /// springs to the new slots and forces a rebuild before the next use. A pair whose slots
+    /// swap order changes owner: its springs move into the new owner's frame (ξ and the torsion
+    /// spring change sign, the rolling spring keeps it; across a sector face all are rotated by
+    /// −image Θ and the image index changes sign).
+    pub fn permute(&mut self, inverse: &[u32], sector: Option<&Sector>) {
+        let m = self.i.len();
+        let mut moved: Vec<(u32, u32, i8, u32)> = (0..m)
+            .map(|k| {
+                let (a, b) = (inverse[self.i[k] as usize], inverse[self.j[k] as usize]);
+                if a < b { (a, b, self.image[k], k as u32) } else { (b, a, -self.image[k], k as u32) }
+            })
+            .collect();
+        moved.sort_unstable();
+        let turn = |v: DVec3, image: i8| match sector {
+            Some(sec) if image != 0 => sec.rotate(v, image as i32),
+            _ => v,
+        };
+        let swapped = |k: usize, a: u32| inverse[self.i[k] as usize] != a;
+        if self.springs_enabled && self.spring.len() == m {
+            self.spring = moved
+                .iter()
+                .map(|&(a, _, image, k)| {
+                    let s = self.spring[k as usize];
+                    // `image` is already the new owner's: rotating by it is rotating by −old image.
+                    if swapped(k as usize, a) { -turn(s, image) } else { s }
+                })
+                .collect();
         }
-        let mut offsets = vec![0u32; n + 1];
+        if self.spin_enabled && self.spin.len() == m {
+            self.spin = moved
+                .iter()
+                .map(|&(a, _, image, k)| {
+                    let s = self.spin[k as usize];
+                    if swapped(k as usize, a) {
+                        SpinSprings { rolling: turn(s.rolling, image), torsion: -turn(s.torsion, image) }
+                    } else {
+                        s
+                    }
+                })
+                .collect();
+        }
+        self.i = moved.iter().map(|t| t.0).collect();
+        self.j = moved.iter().map(|t| t.1).collect();
+        self.image = moved.iter().map(|t| t.2).collect();
+        // Results of the last evaluation refer to the old slots: they are recomputed by the next
+        // evaluation; the list itself must be rebuilt (and its CSR index with it).
+        self.flags = vec![0; m];
+        self.ref_pos.clear();
+        self.row.clear();
+        self.col_offsets.clear();
+        self.col_entries.clear();
+    }
+
+    /// Row ranges (pairs as i: the list is sorted by i) and the column CSR (pairs as j, in
+    /// ascending i order because slots ascend).
+    fn build_index(&mut self, n: usize) {
+        let mut row = vec![0u32; n + 1];
+        let mut col_offsets = vec![0u32; n + 1];
+        for k in 0..self.i.len() {
+            row[self.i[k] as usize + 1] += 1;
+            col_offsets[self.j[k] as usize + 1] += 1;
+        }
         for p in 0..n {
-            offsets[p + 1] = offsets[p] + counts[p];
+            row[p + 1] += row[p];
+            col_offsets[p + 1] += col_offsets[p];
         }
-        let mut fill = offsets.clone();
-        let mut entries = vec![0u32; offsets[n] as usize];
-        // Pairs are sorted by (i, j), so each particle's entries come out in ascending partner
-        // order: first the pairs where it is j (partners i < p), then those where it is i.
+        let mut fill = col_offsets.clone();
+        let mut col_entries = vec![0u32; self.i.len()];
         for k in 0..self.i.len() {
-            let (a, b) = (self.i[k] as usize, self.j[k] as usize);
-            entries[fill[a] as usize] = (k as u32) << 1;
-            fill[a] += 1;
-            entries[fill[b] as usize] = ((k as u32) << 1) | 1;
+            let b = self.j[k] as usize;
+            col_entries[fill[b] as usize] = k as u32;
             fill[b] += 1;
         }
-        self.offsets = offsets;
-        self.entries = entries;
+        self.row = row;
+        self.col_offsets = col_offsets;
+        self.col_entries = col_entries;
     }
+}
+
+/// A spatially coherent order of `pos`: the slots sorted by the Morton (Z-order) code of a cubic
+/// grid of edge `cell` [m] over their bounding box, ties in slot order. Returned as
+/// `order[new slot] = old slot`. Partners of a particle then sit at nearby slots, so the pair
+/// loop and the per-particle gather read memory that is already in cache.
+pub fn spatial_order(pos: &[DVec3], cell: f64) -> Vec<u32> {
+    let lo = pos.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
+    // 21 bits per axis: 2^21 cells of edge `cell` cover any sensible domain; beyond, clamp.
+    const MAX: f64 = ((1u64 << 21) - 1) as f64;
+    let spread = |v: u64| {
+        let mut x = v & 0x1f_ffff;
+        x = (x | x << 32) & 0x1f_0000_0000_ffff;
+        x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+        (x | x << 2) & 0x1249_2492_4924_9249
+    };
+    let mut keyed: Vec<(u64, u32)> = pos
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let c = ((*p - lo) / cell).floor().clamp(DVec3::ZERO, DVec3::splat(MAX));
+            (spread(c.x as u64) | spread(c.y as u64) << 1 | spread(c.z as u64) << 2, k as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, k)| k).collect()
 }
 
 /// Particles binned into cubic-ish cells (counting sort).
@@ -455,7 +534,10 @@ impl CellGrid {
         let y = (cell / self.dims[0]) % self.dims[1];
         let z = cell / (self.dims[0] * self.dims[1]);
         let c = [x, y, z];
-        let mut ranges: [Vec<usize>; 3] = Default::default();
+        // Up to three distinct coordinates per axis (fewer when an axis has < 3 cells), kept in
+        // fixed arrays: this runs once per particle and rebuild.
+        let mut ranges = [[0usize; 3]; 3];
+        let mut counts = [0usize; 3];
         for k in 0..3 {
             let d = self.dims[k] as isize;
             for off in -1isize..=1 {
@@ -466,15 +548,16 @@ impl CellGrid {
                     continue;
                 } else {
                     v
-                };
-                if !ranges[k].contains(&(v as usize)) {
-                    ranges[k].push(v as usize);
+                } as usize;
+                if !ranges[k][..counts[k]].contains(&v) {
+                    ranges[k][counts[k]] = v;
+                    counts[k] += 1;
                 }
             }
         }
-        for &zz in &ranges[2] {
-            for &yy in &ranges[1] {
-                for &xx in &ranges[0] {
+        for &zz in &ranges[2][..counts[2]] {
+            for &yy in &ranges[1][..counts[1]] {
+                for &xx in &ranges[0][..counts[0]] {
                     out.push((zz * self.dims[1] + yy) * self.dims[0] + xx);
                 }
             }
@@ -562,20 +645,45 @@ mod tests {
     }
 
     #[test]
-    fn csr_lists_partners_in_ascending_order() {
+    fn rows_and_columns_list_partners_in_ascending_order() {
         let particles = random_particles(200, 1.0, 9);
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [false; 3]);
         let mut list = PairList::new(0.05, false);
         list.rebuild(&particles, &pbc, None);
+        let mut seen = 0;
         for p in 0..particles.len() {
-            let partners: Vec<u32> = list.entries[list.offsets[p] as usize..list.offsets[p + 1] as usize]
-                .iter()
-                .map(|e| {
-                    let k = (e >> 1) as usize;
-                    if e & 1 == 0 { list.j[k] } else { list.i[k] }
-                })
-                .collect();
+            let owned: Vec<u32> = (list.row[p]..list.row[p + 1]).map(|k| list.j[k as usize]).collect();
+            assert!(owned.iter().all(|&j| j as usize > p) && owned.windows(2).all(|w| w[0] < w[1]), "{p}: {owned:?}");
+            assert!((list.row[p]..list.row[p + 1]).all(|k| list.i[k as usize] as usize == p));
+            let cols = &list.col_entries[list.col_offsets[p] as usize..list.col_offsets[p + 1] as usize];
+            let partners: Vec<u32> = cols.iter().map(|&k| list.i[k as usize]).collect();
+            assert!(cols.iter().all(|&k| list.j[k as usize] as usize == p));
             assert!(partners.windows(2).all(|w| w[0] < w[1]), "particle {p}: {partners:?}");
+            seen += owned.len() + cols.len();
         }
+        assert_eq!(seen, 2 * list.len());
+    }
+
+    /// The Morton order is a permutation that puts partners at nearby slots: the mean slot
+    /// distance of the listed pairs drops well below that of a random order.
+    #[test]
+    fn spatial_order_is_a_permutation_that_brings_partners_together() {
+        let mut particles = random_particles(3000, 1.0, 12);
+        let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [false; 3]);
+        let spread = |p: &Particles| {
+            let mut list = PairList::new(0.01, false);
+            list.rebuild(p, &pbc, None);
+            assert!(list.len() > 1000);
+            (0..list.len()).map(|k| (list.j[k] - list.i[k]) as f64).sum::<f64>() / list.len() as f64
+        };
+        let before = spread(&particles);
+        let order = spatial_order(&particles.pos, 0.2);
+        let mut seen = order.clone();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..3000).collect::<Vec<u32>>());
+        particles.permute(&order);
+        let after = spread(&particles);
+        // Measured: 214 after, 991 before (a random order).
+        assert!(after < 0.3 * before, "mean slot distance {after} after, {before} before");
     }
 }

@@ -137,15 +137,25 @@ pub fn scene_message(spec: &SceneSpec, sim: &Simulation, derived: &DerivedNumber
     }
 }
 
+/// Particle states in ascending id order (whatever the engine's storage order).
 pub fn particle_states(sim: &Simulation) -> v1::ParticleStates {
     let p = &sim.particles;
+    let mut by_id: Vec<u32> = (0..p.len() as u32).collect();
+    by_id.sort_unstable_by_key(|&k| p.id[k as usize]);
+    let gathered = |v: &[DVec3]| -> Vec<f64> {
+        let mut out = Vec::with_capacity(3 * v.len());
+        for &k in &by_id {
+            pack(&mut out, v[k as usize]);
+        }
+        out
+    };
     v1::ParticleStates {
         time_s: sim.time,
         step: sim.step,
-        id: p.id.clone(),
-        position_m: packed(&p.pos),
-        velocity_m_per_s: packed(&p.vel),
-        angular_velocity_rad_per_s: packed(&p.omega),
+        id: by_id.iter().map(|&k| p.id[k as usize]).collect(),
+        position_m: gathered(&p.pos),
+        velocity_m_per_s: gathered(&p.vel),
+        angular_velocity_rad_per_s: gathered(&p.omega),
     }
 }
 
@@ -205,25 +215,10 @@ pub fn contacts(sim: &Simulation) -> v1::Contacts {
         );
     }
     let stride = sim.wall_stride();
-    for i in 0..p.len() {
-        for w in 0..sim.walls.len() {
-            let o = &sim.wall_out[i * stride + w];
-            if o.touching {
-                let branch = (p.radius[i] - 0.5 * o.overlap) * o.n;
-                push(
-                    i,
-                    w as u32,
-                    v1::PartnerKind::Wall,
-                    o.n,
-                    o.overlap,
-                    branch,
-                    o.f_normal,
-                    o.f_tangential,
-                    sim.wall_springs[i * stride + w].tangential,
-                    o.sliding,
-                );
-            }
-        }
+    for (i, w, o) in sim.wall_contacts() {
+        let branch = (p.radius[i] - 0.5 * o.overlap) * o.n;
+        let spring = sim.wall_springs[i * stride + w];
+        push(i, w as u32, v1::PartnerKind::Wall, o.n, o.overlap, branch, o.f_normal, o.f_tangential, spring, o.sliding);
     }
     c
 }
@@ -260,7 +255,11 @@ pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
     let stride = sim.wall_stride();
     for i in 0..p.len() {
         for w in 0..sim.walls.len() {
-            let s = sim.wall_springs[i * stride + w];
+            let k = i * stride + w;
+            let s = WallSprings {
+                tangential: sim.wall_springs[k],
+                spin: sim.wall_spin.get(k).copied().unwrap_or_default(),
+            };
             if s != WallSprings::default() {
                 springs.push(spring_message(p.id[i], w as u32, 1, &s));
             }
@@ -305,11 +304,25 @@ pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
 pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> {
     let n = sim.particles.len();
     if ck.id != sim.particles.id {
-        return Err(format!(
-            "checkpoint has {} particles whose ids do not match the scene's {} particles",
-            ck.id.len(),
-            n
-        ));
+        // The engine sorts its particles spatially from time to time: put the scene's particles
+        // into the checkpoint's storage order (the order its sums were taken in).
+        let slot_of: std::collections::HashMap<u32, u32> =
+            sim.particles.id.iter().enumerate().map(|(k, &id)| (id, k as u32)).collect();
+        let mismatch =
+            || format!("checkpoint has {} particles whose ids do not match the scene's {} particles", ck.id.len(), n);
+        if ck.id.len() != n {
+            return Err(mismatch());
+        }
+        let mut seen = vec![false; n];
+        let mut order = Vec::with_capacity(n);
+        for id in &ck.id {
+            let k = *slot_of.get(id).ok_or_else(mismatch)?;
+            if std::mem::replace(&mut seen[k as usize], true) {
+                return Err(format!("checkpoint lists particle id {id} twice"));
+            }
+            order.push(k);
+        }
+        sim.apply_order(&order);
     }
     let p = &mut sim.particles;
     p.pos = unpack("position_m", &ck.position_m, n)?;
@@ -331,7 +344,8 @@ pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> 
     let slot: std::collections::HashMap<u32, u32> =
         sim.particles.id.iter().enumerate().map(|(k, &id)| (id, k as u32)).collect();
     let stride = sim.wall_stride();
-    sim.wall_springs.iter_mut().for_each(|s| *s = WallSprings::default());
+    sim.wall_springs.iter_mut().for_each(|s| *s = DVec3::ZERO);
+    sim.wall_spin.iter_mut().for_each(|s| *s = SpinSprings::default());
     let mut pair_springs = Vec::new();
     for s in &ck.springs {
         let i = *slot
@@ -348,7 +362,11 @@ pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> 
             if s.partner as usize >= sim.walls.len() {
                 return Err(format!("checkpoint spring names unknown wall {}", s.partner));
             }
-            sim.wall_springs[i as usize * stride + s.partner as usize] = v;
+            let k = i as usize * stride + s.partner as usize;
+            sim.wall_springs[k] = v.tangential;
+            if let Some(spin) = sim.wall_spin.get_mut(k) {
+                *spin = v.spin;
+            }
         } else {
             let j = *slot
                 .get(&s.partner)

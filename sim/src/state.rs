@@ -77,6 +77,26 @@ impl Particles {
         self.kind.push(kind);
     }
 
+    /// Reorders the particles so that new slot `s` holds the particle of old slot `order[s]`
+    /// (`order` a permutation of the slots).
+    pub fn permute(&mut self, order: &[u32]) {
+        assert_eq!(order.len(), self.len(), "a permutation of every particle slot");
+        fn gather<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            *v = order.iter().map(|&o| v[o as usize]).collect();
+        }
+        gather(&mut self.id, order);
+        gather(&mut self.pos, order);
+        gather(&mut self.vel, order);
+        gather(&mut self.omega, order);
+        gather(&mut self.force, order);
+        gather(&mut self.torque, order);
+        gather(&mut self.radius, order);
+        gather(&mut self.mass, order);
+        gather(&mut self.inv_mass, order);
+        gather(&mut self.inv_inertia, order);
+        gather(&mut self.kind, order);
+    }
+
     pub fn radius_max(&self) -> f64 {
         self.radius.iter().copied().fold(0.0, f64::max)
     }

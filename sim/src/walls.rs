@@ -120,14 +120,27 @@ fn cylinder_geometry(x: DVec3, a: f64, radius: f64, side: f64) -> Option<Geometr
     Some(Geometry { n, overlap, lever_i: a - 0.5 * overlap, lever_j: 0.0 })
 }
 
-/// Result of one particle–wall contact in the last force evaluation.
+/// What one particle–wall contact keeps from the last force evaluation (kept small: there is
+/// one per particle and wall); `Simulation::wall_view` adds the geometry back.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct WallOut {
     pub touching: bool,
     pub sliding: bool,
+    /// Total contact force on the particle [N].
+    pub force: DVec3,
+}
+
+/// A particle–wall contact as of the last force evaluation, with its geometry recomputed from
+/// the (unchanged) position.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WallContact {
+    pub touching: bool,
+    pub sliding: bool,
+    /// Overlap δ [m].
     pub overlap: f64,
     /// Unit normal from the wall to the particle.
     pub n: DVec3,
+    /// Normal and tangential force on the particle [N].
     pub f_normal: DVec3,
     pub f_tangential: DVec3,
 }

@@ -203,10 +203,10 @@ fn initial_force_evaluation_does_not_advance_springs() {
         open_box(),
     );
     sim.ensure_forces();
-    assert!(sim.wall_out[0].touching && !sim.wall_out[0].sliding);
-    assert_eq!(sim.wall_springs[0].tangential, DVec3::ZERO);
+    assert!(sim.wall_view(0, 0).touching && !sim.wall_view(0, 0).sliding);
+    assert_eq!(sim.wall_springs[0], DVec3::ZERO);
     // The tangential force is then the dashpot alone.
-    assert!((sim.wall_out[0].f_tangential.x + pr.gamma_t * 0.01).abs() < 1e-18);
+    assert!((sim.wall_view(0, 0).f_tangential.x + pr.gamma_t * 0.01).abs() < 1e-18);
     sim.step();
-    assert!(sim.wall_springs[0].tangential.x > 0.0, "the first step advances the spring");
+    assert!(sim.wall_springs[0].x > 0.0, "the first step advances the spring");
 }

@@ -158,7 +158,7 @@ fn oblique_wall_impact_sliding_follows_coulomb_impulse() {
     let mut all_sliding = true;
     while sim.particles.pos[0].z < a + 2e-6 || sim.time < 1e-4 {
         sim.step();
-        let o = sim.wall_out[0];
+        let o = sim.wall_view(0, 0);
         if o.touching && !o.sliding {
             all_sliding = false;
         }
@@ -200,7 +200,7 @@ fn oblique_wall_impact_sticking_reverses_contact_velocity() {
     let mut touched = false;
     loop {
         sim.step();
-        let o = sim.wall_out[0];
+        let o = sim.wall_view(0, 0);
         assert!(!o.sliding, "must stick");
         touched |= o.touching;
         if touched && !o.touching {

@@ -161,3 +161,69 @@ fn resume_in_a_sector_is_bit_identical() {
         );
     }
 }
+
+/// Forces by particle id, and the tangential spring of every touching pair keyed by ordered ids
+/// (in the frame of the particle with the smaller id: other owners' springs turned over).
+/// (id, force, torque) per particle and (ordered ids, spring) per touching pair.
+type ById = (Vec<(u32, DVec3, DVec3)>, Vec<((u32, u32), DVec3)>);
+
+fn by_id(sim: &Simulation) -> ById {
+    let p = &sim.particles;
+    let sec = sim.sector.unwrap();
+    let mut f: Vec<_> = (0..p.len()).map(|i| (p.id[i], p.force[i], p.torque[i])).collect();
+    f.sort_by_key(|e| e.0);
+    let mut s: Vec<_> = (0..sim.pairs.len())
+        .filter(|&k| sim.pairs.touching(k))
+        .map(|k| {
+            let (a, b) = (p.id[sim.pairs.i[k] as usize], p.id[sim.pairs.j[k] as usize]);
+            let xi = sim.pairs.spring[k];
+            if a < b { ((a, b), xi) } else { ((b, a), -sec.rotate(xi, -(sim.pairs.image[k] as i32))) }
+        })
+        .collect();
+    s.sort_by_key(|e| e.0);
+    (f, s)
+}
+
+/// Regression for the spatial sort: reordering the particles mid-run (here reversed, so that
+/// every pair changes owner, across sector faces too) carries every spring into its new owner's
+/// frame, so the next step gives the same forces and springs per particle id up to rounding.
+#[test]
+fn reordering_carries_springs_across_owner_swaps_and_faces() {
+    let mut plain = sector_gas(5);
+    for _ in 0..300 {
+        plain.step();
+    }
+    let mut sorted = plain.clone();
+    let n = sorted.particles.len() as u32;
+    sorted.apply_order(&(0..n).rev().collect::<Vec<u32>>());
+    let owner = |s: &Simulation| -> std::collections::HashMap<(u32, u32), bool> {
+        let p = &s.particles;
+        (0..s.pairs.len())
+            .filter(|&k| s.pairs.spring[k] != DVec3::ZERO)
+            .map(|k| {
+                let (a, b) = (p.id[s.pairs.i[k] as usize], p.id[s.pairs.j[k] as usize]);
+                ((a.min(b), a.max(b)), a < b)
+            })
+            .collect()
+    };
+    let (o0, o1) = (owner(&plain), owner(&sorted));
+    let swapped = o0.iter().filter(|(k, v)| o1.get(k) == Some(&!**v)).count();
+    assert!(swapped > 10, "only {swapped} springs changed owner");
+    assert!((0..plain.pairs.len()).any(|k| plain.pairs.image[k] != 0 && plain.pairs.spring[k] != DVec3::ZERO));
+    plain.step();
+    sorted.step();
+    let ((fa, sa), (fb, sb)) = (by_id(&plain), by_id(&sorted));
+    let scale = fa.iter().map(|e| e.1.length()).fold(0.0, f64::max);
+    let tscale = fa.iter().map(|e| e.2.length()).fold(0.0, f64::max);
+    for (a, b) in fa.iter().zip(&fb) {
+        assert_eq!(a.0, b.0);
+        assert!((a.1 - b.1).length() <= 1e-9 * scale, "particle {}: force {} vs {}", a.0, a.1, b.1);
+        assert!((a.2 - b.2).length() <= 1e-9 * tscale, "particle {}: torque {} vs {}", a.0, a.2, b.2);
+    }
+    assert_eq!(sa.len(), sb.len());
+    let xscale = sa.iter().map(|e| e.1.length()).fold(0.0, f64::max);
+    for (a, b) in sa.iter().zip(&sb) {
+        assert_eq!(a.0, b.0);
+        assert!((a.1 - b.1).length() <= 1e-9 * xscale, "pair {:?}: spring {} vs {}", a.0, a.1, b.1);
+    }
+}

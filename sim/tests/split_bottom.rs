@@ -91,11 +91,13 @@ fn protocol_records_its_events_and_keeps_every_particle_in_the_cell() {
     let n = sim.particles.len();
     // Glued particles on the moving bottom and their angles before shearing.
     let sb = spec.split_bottom.clone().unwrap();
-    let moving: Vec<usize> = (0..n)
+    // By id: the engine reorders its storage slots spatially during the run.
+    let moving: std::collections::HashSet<u32> = (0..n)
         .filter(|&i| {
             sim.particles.kind[i] == Kind::Glued(split_bottom::WALL_BOTTOM)
                 && sim.particles.pos[i].truncate().length() > sb.r_split
         })
+        .map(|i| sim.particles.id[i])
         .collect();
     assert!(!moving.is_empty());
     let sink = run(&mut sim, &spec, false);
@@ -112,7 +114,9 @@ fn protocol_records_its_events_and_keeps_every_particle_in_the_cell() {
     assert_eq!(sim.law.tangential.mu, 0.5);
     // Glued particles on the moving bottom rotated rigidly with Ω over the shearing time
     // (their radius is unchanged and they spin at Ω).
-    for &i in &moving {
+    let now: Vec<usize> = (0..n).filter(|&i| moving.contains(&sim.particles.id[i])).collect();
+    assert_eq!(now.len(), moving.len());
+    for &i in &now {
         assert!((sim.particles.omega[i].z - sb.omega()).abs() < 1e-12);
         let r = sim.particles.pos[i].truncate().length();
         assert!(r > sb.r_split);

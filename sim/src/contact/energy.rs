@@ -32,7 +32,7 @@ pub fn dissipated(law: &Law, g: &Geometry, v_ij: DVec3, spring_prev: DVec3, r: &
 }
 
 /// Energy of a tangential spring dropped when its contact opens [J].
-#[inline]
+#[inline(always)]
 pub fn dropped_spring(law: &Law, spring: DVec3) -> f64 {
     0.5 * law.tangential.kt * spring.length_squared()
 }
@@ -76,5 +76,29 @@ mod tests {
         let d = dissipated(&l, &g, v, DVec3::new(1e-7, 0.0, 0.0), &r, dt);
         let expect = 0.002 * 4e-4 * dt;
         assert!((d - expect).abs() <= 0.5 * 30.0 * 4e-4 * dt * dt * 1.01, "{d} vs {expect}");
+    }
+
+    /// The pair loop's one-pass evaluation books the same dissipation as this module's
+    /// definition, for sticking, sliding, fresh and clipped contacts.
+    #[test]
+    fn evaluate_with_energy_matches_the_definition() {
+        let mut rng = crate::rng::Rng::seed_from(11);
+        let mut v3 = |s: f64| DVec3::new(rng.uniform_in(-s, s), rng.uniform_in(-s, s), rng.uniform_in(-s, s));
+        for mu in [0.0, 0.05, 1.0] {
+            let l = law(mu);
+            for k in 0..200 {
+                let n = v3(1.0).normalize();
+                let g = Geometry { n, overlap: 1e-5 * (1 + k % 7) as f64, lever_i: 1e-3, lever_j: 0.8e-3 };
+                let v = v3(0.05);
+                let prev = if k % 5 == 0 { DVec3::ZERO } else { v3(2e-5) };
+                let dt = 1e-6;
+                let (r, d) = l.evaluate_with_energy(&g, v, prev, dt);
+                assert_eq!(r, l.evaluate(&g, v, prev, dt));
+                let want = dissipated(&l, &g, v, prev, &r, dt);
+                let scale = (l.normal.kn * g.overlap + r.f_tangential.length()) * v.length() * dt
+                    + l.tangential.kt * prev.length_squared();
+                assert!((d - want).abs() <= 1e-13 * scale, "mu {mu} case {k}: {d} vs {want}");
+            }
+        }
     }
 }

@@ -34,7 +34,7 @@ pub struct Geometry {
 
 /// Geometry of a sphere pair; `r_ij` = r_i − r_j with periodic images already resolved.
 /// Returns `None` when the spheres do not overlap.
-#[inline]
+#[inline(always)]
 pub fn pair_geometry(r_ij: DVec3, a_i: f64, a_j: f64) -> Option<Geometry> {
     let d2 = r_ij.length_squared();
     let sum = a_i + a_j;
@@ -43,13 +43,13 @@ pub fn pair_geometry(r_ij: DVec3, a_i: f64, a_j: f64) -> Option<Geometry> {
     }
     let d = d2.sqrt();
     let overlap = sum - d;
-    Some(Geometry { n: r_ij / d, overlap, lever_i: a_i - 0.5 * overlap, lever_j: a_j - 0.5 * overlap })
+    Some(Geometry { n: r_ij * (1.0 / d), overlap, lever_i: a_i - 0.5 * overlap, lever_j: a_j - 0.5 * overlap })
 }
 
 /// Geometry of a sphere (centre `r_i`, radius `a_i`) on the plane through `point` with unit
 /// normal `normal` pointing into the domain. `None` when not touching (or behind the plane by
 /// more than its radius).
-#[inline]
+#[inline(always)]
 pub fn plane_geometry(r_i: DVec3, a_i: f64, point: DVec3, normal: DVec3) -> Option<Geometry> {
     let dist = (r_i - point).dot(normal);
     let overlap = a_i - dist;
@@ -60,9 +60,10 @@ pub fn plane_geometry(r_i: DVec3, a_i: f64, point: DVec3, normal: DVec3) -> Opti
 }
 
 /// Relative velocity of the contact point, v_ij (design note §3).
-#[inline]
+#[inline(always)]
 pub fn contact_velocity(g: &Geometry, v_i: DVec3, v_j: DVec3, w_i: DVec3, w_j: DVec3) -> DVec3 {
-    v_i - v_j - g.lever_i * w_i.cross(g.n) - g.lever_j * w_j.cross(g.n)
+    // (a_i − δ/2) ω_i × n + (a_j − δ/2) ω_j × n with one cross product.
+    v_i - v_j - (g.lever_i * w_i + g.lever_j * w_j).cross(g.n)
 }
 
 /// Everything one contact produces in one step.
@@ -130,13 +131,23 @@ impl Law {
     /// One step of one contact: normal force, then the spring carried from the last step
     /// (`spring_prev`, zero for a new contact) rotated into the tangent plane, advanced by
     /// v_t dt, and cut back to the Coulomb limit.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, g: &Geometry, v_ij: DVec3, spring_prev: DVec3, dt: f64) -> ContactResult {
+        self.evaluate_with_energy(g, v_ij, spring_prev, dt).0
+    }
+
+    /// `evaluate` together with the energy the contact dissipated in the step [J] (the
+    /// definition is `energy::dissipated`; here the products it shares with the force are
+    /// computed once, which matters in the pair loop).
+    #[inline(always)]
+    pub fn evaluate_with_energy(&self, g: &Geometry, v_ij: DVec3, spring_prev: DVec3, dt: f64) -> (ContactResult, f64) {
         let v_n = v_ij.dot(g.n);
         let fn_mag = normal_force(&self.normal, g.overlap, v_n);
         let f_normal = fn_mag * g.n;
+        // Dashpot (and no-attraction clip): (k_n δ − f_n) v_n dt.
+        let normal_loss = (self.normal.kn * g.overlap - fn_mag) * v_n * dt;
         if !self.has_friction() {
-            return ContactResult {
+            let r = ContactResult {
                 f_normal,
                 f_tangential: DVec3::ZERO,
                 torque_i: DVec3::ZERO,
@@ -144,18 +155,22 @@ impl Law {
                 spring: DVec3::ZERO,
                 sliding: false,
             };
+            return (r, normal_loss);
         }
         let v_t = v_ij - v_n * g.n;
         let spring = rotate_spring(spring_prev, g.n) + v_t * dt;
         let t = tangential_force(&self.tangential, spring, v_t, fn_mag);
         let nxf = g.n.cross(t.force);
-        ContactResult {
+        let r = ContactResult {
             f_normal,
             f_tangential: t.force,
             torque_i: -g.lever_i * nxf,
             torque_j: -g.lever_j * nxf,
             spring: t.spring,
             sliding: t.sliding,
-        }
+        };
+        // Tangential: −f_t·v_t dt minus the change of ½ k_t |ξ|² (the rotation keeps |ξ|).
+        let stored = 0.5 * self.tangential.kt * (t.spring.length_squared() - spring_prev.length_squared());
+        (r, normal_loss - t.force.dot(v_t) * dt - stored)
     }
 }

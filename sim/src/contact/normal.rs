@@ -14,7 +14,7 @@ pub struct NormalLaw {
 
 /// Magnitude of the normal force on i along n [N] for overlap `overlap` [m] and normal
 /// relative velocity `v_n` [m/s].
-#[inline]
+#[inline(always)]
 pub fn normal_force(law: &NormalLaw, overlap: f64, v_n: f64) -> f64 {
     let f = law.kn * overlap - law.gamma_n * v_n;
     if law.no_attraction { f.max(0.0) } else { f }

@@ -27,7 +27,7 @@ pub struct TangentialResult {
 }
 
 /// Projects `spring` onto the plane normal to `n` and rescales it to its old length.
-#[inline]
+#[inline(always)]
 pub fn rotate_spring(spring: DVec3, n: DVec3) -> DVec3 {
     let len2 = spring.length_squared();
     if len2 == 0.0 {
@@ -44,7 +44,7 @@ pub fn rotate_spring(spring: DVec3, n: DVec3) -> DVec3 {
 
 /// Tangential force for the (already rotated and advanced) spring `spring`, tangential velocity
 /// `v_t` and normal force magnitude `fn_mag`, with the Coulomb cut.
-#[inline]
+#[inline(always)]
 pub fn tangential_force(law: &TangentialLaw, spring: DVec3, v_t: DVec3, fn_mag: f64) -> TangentialResult {
     let trial = -law.kt * spring - law.gamma_t * v_t;
     let limit = law.mu * fn_mag;
