@@ -137,8 +137,10 @@ pub struct StepTimers {
     pub kick: f64,
     /// Drift, wall motion and periodic wraps.
     pub drift: f64,
-    /// Rebuild checks and Verlet-list rebuilds.
+    /// Rebuild checks, Verlet-list rebuilds and the spatial sorts.
     pub neighbor: f64,
+    /// The part of `neighbor` spent in rebuilds and sorts.
+    pub rebuild: f64,
     /// Contact forces, gravity and the per-particle gather.
     pub forces: f64,
 }
@@ -275,8 +277,13 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) {
+        let secs = |a: Instant, b: Instant| (b - a).as_secs_f64();
         if self.step.is_multiple_of(SORT_EVERY_STEPS) {
+            let t = Instant::now();
             self.sort_spatially();
+            let dt = t.elapsed().as_secs_f64();
+            self.timers.neighbor += dt;
+            self.timers.rebuild += dt;
         }
         self.ensure_forces();
         let h = 0.5 * self.dt;
@@ -286,7 +293,9 @@ impl Simulation {
         self.drift();
         let t2 = Instant::now();
         if self.pairs.needs_rebuild(&self.particles, &self.pbc) {
+            let t = Instant::now();
             self.rebuild_pairs();
+            self.timers.rebuild += t.elapsed().as_secs_f64();
         }
         let t3 = Instant::now();
         self.compute_forces();
@@ -296,7 +305,6 @@ impl Simulation {
             self.audit.dissipated += cap_speeds(&mut self.particles, cap);
         }
         let t5 = Instant::now();
-        let secs = |a: Instant, b: Instant| (b - a).as_secs_f64();
         self.timers.kick += secs(t0, t1) + secs(t4, t5);
         self.timers.drift += secs(t1, t2);
         self.timers.neighbor += secs(t2, t3);

@@ -383,9 +383,10 @@ fn bench(
     );
     println!("memory per particle [B]    {:.0}", sim.memory_bytes() as f64 / n);
     println!(
-        "time split [%]             forces {:.1}, neighbor {:.1}, integration {:.1} (kick {:.1}, drift {:.1}), output 0 (none in bench)",
+        "time split [%]             forces {:.1}, neighbor {:.1} (rebuilds and sorts {:.1}), integration {:.1} (kick {:.1}, drift {:.1}), output 0 (none in bench)",
         pct(t.forces),
         pct(t.neighbor),
+        pct(t.rebuild),
         pct(t.kick + t.drift),
         pct(t.kick),
         pct(t.drift)
