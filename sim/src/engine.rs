@@ -19,7 +19,7 @@ use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::{Law, SpinSprings, contact_velocity, energy, pair_geometry, reduced_radius};
 use crate::neighbor::{FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, PairForce, PairList, PairOut, spatial_order};
 use crate::rng::Rng;
-use crate::state::{Kind, Particles};
+use crate::state::{Kind, Particles, reorder_strided};
 use crate::walls::{Motion, Wall, WallContact, WallOut};
 
 /// The particles are put into a spatial (Morton) order at the start of every step whose number
@@ -123,11 +123,6 @@ fn block_sum<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
     const BLOCK: usize = 4096;
     let partial: Vec<f64> = items.par_chunks(BLOCK).map(|c| c.iter().map(&f).sum::<f64>()).collect();
     partial.iter().sum()
-}
-
-/// `v` holds `stride` entries per particle; returns them with particle `order[s]` at slot `s`.
-fn reorder_strided<T: Copy>(v: &[T], order: &[u32], stride: usize) -> Vec<T> {
-    order.iter().flat_map(|&o| v[o as usize * stride..(o as usize + 1) * stride].iter().copied()).collect()
 }
 
 /// Accumulated wall-clock time per phase of the step [s].
@@ -436,7 +431,7 @@ impl Simulation {
         let law = self.law;
         let dt = spring_dt;
         let geo = PairFrame { pbc: self.pbc, sector: self.sector };
-        let stride = self.walls.len().max(1);
+        let stride = self.wall_stride();
         let walls = &self.walls;
         let gravity = self.gravity;
         let n = self.particles.len();

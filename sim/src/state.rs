@@ -40,6 +40,12 @@ pub struct Particles {
     pub kind: Vec<Kind>,
 }
 
+/// `v` holds `stride` entries per particle slot; returns them with the entries of old slot
+/// `order[s]` at slot `s`.
+pub fn reorder_strided<T: Copy>(v: &[T], order: &[u32], stride: usize) -> Vec<T> {
+    order.iter().flat_map(|&o| v[o as usize * stride..(o as usize + 1) * stride].iter().copied()).collect()
+}
+
 /// Mass of a solid sphere of radius `a` [m] and density `rho` [kg/m³].
 pub fn sphere_mass(a: f64, rho: f64) -> f64 {
     4.0 / 3.0 * std::f64::consts::PI * a * a * a * rho
@@ -82,7 +88,7 @@ impl Particles {
     pub fn permute(&mut self, order: &[u32]) {
         assert_eq!(order.len(), self.len(), "a permutation of every particle slot");
         fn gather<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            *v = order.iter().map(|&o| v[o as usize]).collect();
+            *v = reorder_strided(v, order, 1);
         }
         gather(&mut self.id, order);
         gather(&mut self.pos, order);
