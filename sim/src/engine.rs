@@ -16,8 +16,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::boundary::{PeriodicBox, Sector};
-use crate::contact::{Law, SpinSprings, contact_velocity, energy, pair_geometry, reduced_radius};
-use crate::neighbor::{FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, PairForce, PairList, PairOut, spatial_order};
+use crate::contact::batch::{self, BATCH, BatchIn, BatchOut};
+use crate::contact::{Geometry, Law, SpinSprings, contact_velocity, energy, reduced_radius};
+use crate::neighbor::{
+    FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, PairForce, PairList, PairOut, shift_vectors, spatial_order,
+};
 use crate::rng::Rng;
 use crate::state::{Kind, Particles, reorder_strided};
 use crate::walls::{Motion, Wall, WallContact, WallOut};
@@ -101,23 +104,6 @@ fn cap_speeds(p: &mut Particles, cap: f64) -> f64 {
     block_sum(&removed, |e| *e)
 }
 
-/// Work of gravity on the free particles over a drift of `dt` with their current velocities,
-/// Σ m g·v dt (exactly −ΔPE of that drift), summed deterministically.
-fn gravity_work(p: &Particles, g: DVec3, dt: f64) -> f64 {
-    const BLOCK: usize = 4096;
-    let n = p.len();
-    let partial: Vec<f64> = (0..n.div_ceil(BLOCK))
-        .into_par_iter()
-        .map(|c| {
-            (c * BLOCK..((c + 1) * BLOCK).min(n))
-                .filter(|&i| p.inv_mass[i] != 0.0)
-                .map(|i| p.mass[i] * g.dot(p.vel[i]) * dt)
-                .sum::<f64>()
-        })
-        .collect();
-    partial.iter().sum()
-}
-
 /// Deterministic sum for any thread count: fixed blocks summed in parallel, then in order.
 fn block_sum<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
     const BLOCK: usize = 4096;
@@ -125,18 +111,27 @@ fn block_sum<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
     partial.iter().sum()
 }
 
+/// What one block of particles reports from `kick_drift`.
+#[derive(Debug, Default)]
+struct DriftBlock {
+    /// Work of gravity over the drift [J].
+    work_gravity: f64,
+    /// Some particle moved more than half the skin since the last build.
+    moved_far: bool,
+    /// Free particles that wrapped across the periodic box, with the box edges they moved by.
+    box_wraps: Vec<(usize, [i8; 3])>,
+}
+
 /// Accumulated wall-clock time per phase of the step [s].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepTimers {
-    /// Both half kicks.
-    pub kick: f64,
-    /// Drift, wall motion and periodic wraps.
-    pub drift: f64,
-    /// Rebuild checks, Verlet-list rebuilds and the spatial sorts.
+    /// The first half kick, the drift (with the rebuild check), wall motion and periodic wraps,
+    /// in one pass.
+    pub integration: f64,
+    /// Verlet-list rebuilds and the spatial sorts (the rebuild check is part of the drift).
     pub neighbor: f64,
-    /// The part of `neighbor` spent in rebuilds and sorts.
-    pub rebuild: f64,
-    /// Contact forces, gravity and the per-particle gather.
+    /// Contact forces, gravity, the per-particle gather and the second half kick (fused into
+    /// the gather).
     pub forces: f64,
 }
 
@@ -189,12 +184,12 @@ impl Simulation {
     /// a state was restored without forces).
     pub fn ensure_forces(&mut self) {
         if !self.forces_valid {
-            if self.pairs.needs_rebuild(&self.particles, &self.pbc) {
+            if self.pairs.needs_rebuild(&self.particles) {
                 self.rebuild_pairs();
             }
             // No time has passed since the springs were last set: evaluate without advancing
             // them by v_t dt (as LAMMPS does in its setup force call).
-            self.evaluate_forces(0.0);
+            self.evaluate_forces(0.0, None);
         }
     }
 
@@ -278,32 +273,24 @@ impl Simulation {
             self.sort_spatially();
             let dt = t.elapsed().as_secs_f64();
             self.timers.neighbor += dt;
-            self.timers.rebuild += dt;
         }
         self.ensure_forces();
         let h = 0.5 * self.dt;
         let t0 = Instant::now();
-        self.kick(h);
+        let moved_far = self.kick_drift(h);
         let t1 = Instant::now();
-        self.drift();
-        let t2 = Instant::now();
-        if self.pairs.needs_rebuild(&self.particles, &self.pbc) {
-            let t = Instant::now();
+        if moved_far {
             self.rebuild_pairs();
-            self.timers.rebuild += t.elapsed().as_secs_f64();
         }
-        let t3 = Instant::now();
-        self.compute_forces();
-        let t4 = Instant::now();
-        self.kick(h);
+        let t2 = Instant::now();
+        self.evaluate_forces(self.dt, Some(h));
         if let Some(cap) = self.speed_cap {
             self.audit.dissipated += cap_speeds(&mut self.particles, cap);
         }
-        let t5 = Instant::now();
-        self.timers.kick += secs(t0, t1) + secs(t4, t5);
-        self.timers.drift += secs(t1, t2);
-        self.timers.neighbor += secs(t2, t3);
-        self.timers.forces += secs(t3, t4);
+        let t3 = Instant::now();
+        self.timers.integration += secs(t0, t1);
+        self.timers.neighbor += secs(t1, t2);
+        self.timers.forces += secs(t2, t3);
         self.step += 1;
     }
 
@@ -324,26 +311,16 @@ impl Simulation {
         particles + pairs + walls
     }
 
-    /// v += F/m h, ω += τ/I h for free particles.
-    fn kick(&mut self, h: f64) {
-        let p = &mut self.particles;
-        p.vel
-            .par_iter_mut()
-            .zip(p.omega.par_iter_mut())
-            .zip(p.force.par_iter().zip(p.torque.par_iter()))
-            .zip(p.inv_mass.par_iter().zip(p.inv_inertia.par_iter()))
-            .for_each(|(((v, w), (f, t)), (im, ii))| {
-                if *im != 0.0 {
-                    *v += *f * (*im * h);
-                    *w += *t * (*ii * h);
-                }
-            });
-    }
-
-    /// x += v dt for free and prescribed particles; glued particles move rigidly with their wall
-    /// (rotating walls by an exact rotation); walls advance; periodic wrap (box and sector).
-    fn drift(&mut self) {
+    /// One pass over the particles: the first half kick (v += F/m h, ω += τ/I h for free
+    /// particles), the work of gravity over the drift (Σ m g·v dt with the kicked velocities,
+    /// exactly −ΔPE of the drift), the drift x += v dt with the periodic wrap (glued particles
+    /// move rigidly with their wall, rotating walls by an exact rotation) and the rebuild check;
+    /// then the walls advance and particles wrap across sector faces. Returns true when some
+    /// particle moved more than half the skin since the last build (or the list is not built).
+    fn kick_drift(&mut self, h: f64) -> bool {
+        const BLOCK: usize = 4096;
         let dt = self.dt;
+        let gravity = self.gravity;
         let walls = &self.walls;
         let pbc = self.pbc;
         // Rotation of each wall's material over this step (cos, sin of Ω dt).
@@ -354,26 +331,67 @@ impl Simulation {
                 Motion::Translate { .. } => (1.0, 0.0),
             })
             .collect();
-        self.audit.work_gravity += gravity_work(&self.particles, self.gravity, dt);
-        let p = &mut self.particles;
-        p.pos.par_iter_mut().zip(p.vel.par_iter_mut()).zip(p.omega.par_iter_mut()).zip(p.kind.par_iter()).for_each(
-            |(((x, v), w), kind)| match kind {
-                Kind::Glued(k) => {
-                    let wall = &walls[*k as usize];
-                    *x = match wall.motion {
-                        Motion::Translate { velocity } => *x + velocity * dt,
-                        Motion::RotateZ { .. } if wall.velocity_at(*x) != DVec3::ZERO => {
-                            let (c, s) = turn[*k as usize];
-                            DVec3::new(c * x.x - s * x.y, s * x.x + c * x.y, x.z)
+        let (reference, limit2) = self.pairs.displacement_reference();
+        let n = self.particles.len();
+        let Particles { pos, vel, omega, force, torque, mass, inv_mass, inv_inertia, kind, .. } = &mut self.particles;
+        let (force, torque, mass, inv_mass, inv_inertia, kind) =
+            (&*force, &*torque, &*mass, &*inv_mass, &*inv_inertia, &*kind);
+        let blocks: Vec<DriftBlock> = pos
+            .par_chunks_mut(BLOCK)
+            .zip(vel.par_chunks_mut(BLOCK))
+            .zip(omega.par_chunks_mut(BLOCK))
+            .enumerate()
+            .map(|(b, ((xs, vs), ws))| {
+                let mut out = DriftBlock::default();
+                for (l, ((x, v), w)) in xs.iter_mut().zip(vs.iter_mut()).zip(ws.iter_mut()).enumerate() {
+                    let i = b * BLOCK + l;
+                    let im = inv_mass[i];
+                    if im != 0.0 {
+                        *v += force[i] * (im * h);
+                        *w += torque[i] * (inv_inertia[i] * h);
+                        out.work_gravity += mass[i] * gravity.dot(*v) * dt;
+                    }
+                    let moved = match kind[i] {
+                        Kind::Glued(k) => {
+                            let wall = &walls[k as usize];
+                            *x = match wall.motion {
+                                Motion::Translate { velocity } => *x + velocity * dt,
+                                Motion::RotateZ { .. } if wall.velocity_at(*x) != DVec3::ZERO => {
+                                    let (c, s) = turn[k as usize];
+                                    DVec3::new(c * x.x - s * x.y, s * x.x + c * x.y, x.z)
+                                }
+                                Motion::RotateZ { .. } => *x,
+                            };
+                            *v = wall.velocity_at(*x);
+                            *w = wall.spin_at(*x);
+                            *x
                         }
-                        Motion::RotateZ { .. } => *x,
+                        _ => {
+                            let moved = *x + *v * dt;
+                            *x = pbc.wrap(moved);
+                            if *x != moved {
+                                let sign = |a: f64, b: f64| (b > a) as i8 - (b < a) as i8;
+                                out.box_wraps.push((i, [sign(moved.x, x.x), sign(moved.y, x.y), sign(moved.z, x.z)]));
+                            }
+                            moved
+                        }
                     };
-                    *v = wall.velocity_at(*x);
-                    *w = wall.spin_at(*x);
+                    if let Some(r) = reference.get(i) {
+                        out.moved_far |= (moved - *r).length_squared() > limit2;
+                    }
                 }
-                _ => *x = pbc.wrap(*x + *v * dt),
-            },
-        );
+                out
+            })
+            .collect();
+        let mut moved_far = reference.len() != n;
+        for block in blocks {
+            self.audit.work_gravity += block.work_gravity;
+            moved_far |= block.moved_far;
+            for (idx, w) in block.box_wraps {
+                let delta = DVec3::new(w[0] as f64 * pbc.len.x, w[1] as f64 * pbc.len.y, w[2] as f64 * pbc.len.z);
+                self.pairs.on_box_wrap(idx, w, delta);
+            }
+        }
         for w in &mut self.walls {
             w.advance(dt);
         }
@@ -381,6 +399,7 @@ impl Simulation {
             self.wrap_sector(&sector);
         }
         self.time += dt;
+        moved_far
     }
 
     /// Moves every particle that left the sector back through the opposite face, rotating its
@@ -414,11 +433,13 @@ impl Simulation {
     /// Forces and torques of all contacts and gravity at the current state, advancing every
     /// spring by v_t dt (the force evaluation of a step).
     pub fn compute_forces(&mut self) {
-        self.evaluate_forces(self.dt);
+        self.evaluate_forces(self.dt, None);
     }
 
     /// Forces and torques with the springs advanced by v_t `spring_dt` before the Coulomb cut
-    /// (`spring_dt` = dt within a step, 0 for an evaluation at an instant already integrated).
+    /// (`spring_dt` = dt within a step, 0 for an evaluation at an instant already integrated);
+    /// with `kick` = Some(h), each free particle's velocity and spin then take the half kick
+    /// v += F/m h, ω += τ/I h (the end of a step).
     ///
     /// Phase 1, in fixed blocks of particles: each particle evaluates the pairs it owns (as i,
     /// a contiguous range of slots), updating their springs and summing their forces on itself,
@@ -426,11 +447,11 @@ impl Simulation {
     /// each particle adds the pairs where it is j, in ascending i order. Both sums have a fixed
     /// order, and the energy audit is summed per block in block order: the result is the same
     /// for any thread count.
-    pub fn evaluate_forces(&mut self, spring_dt: f64) {
+    pub fn evaluate_forces(&mut self, spring_dt: f64, kick: Option<f64>) {
         const BLOCK: usize = 256;
         let law = self.law;
         let dt = spring_dt;
-        let geo = PairFrame { pbc: self.pbc, sector: self.sector };
+        let geo = PairFrame::new(self.pbc, self.sector);
         let stride = self.wall_stride();
         let walls = &self.walls;
         let gravity = self.gravity;
@@ -440,12 +461,14 @@ impl Simulation {
         let bounds: Vec<usize> = (0..=n.div_ceil(BLOCK)).map(|b| pairs.row[(b * BLOCK).min(n)] as usize).collect();
         let wall_bounds: Vec<usize> = (0..=n.div_ceil(BLOCK)).map(|b| (b * BLOCK).min(n) * stride).collect();
         let wall_spins = split_rows(&mut self.wall_spin, &wall_bounds);
-        let (row, jj, image) = (&pairs.row, &pairs.j, &pairs.image);
+        let (row, jj, image, shift) = (&pairs.row, &pairs.j, &pairs.image, &pairs.shift);
         let blocks = split_rows(&mut pairs.spring, &bounds)
             .into_par_iter()
             .zip(split_rows(&mut pairs.spin, &bounds))
             .zip(split_rows(&mut pairs.flags, &bounds).into_par_iter().zip(split_rows(&mut pairs.results, &bounds)));
+        let any_prescribed = p.inv_mass.iter().any(|&m| m == 0.0);
         let state = StateView {
+            any_prescribed,
             pos: &p.pos,
             vel: &p.vel,
             omega: &p.omega,
@@ -461,47 +484,55 @@ impl Simulation {
             .zip(blocks.zip(wall_spins))
             .enumerate()
             .map(|(b, (((force, torque), (wsprings, wouts)), (((springs, spins), (flags, results)), wspins)))| {
-                let first_pair = bounds[b];
+                let first = b * BLOCK;
+                // Each particle's sums start from gravity, then its pairs in slot order (as the
+                // batches complete, which keeps that order), then its walls.
+                for (l, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                    *f = state.mass[first + l] * gravity;
+                    *t = DVec3::ZERO;
+                }
+                let mut blk =
+                    BlockPairs { springs, spins, flags, results, force, torque, first_pair: bounds[b], first };
                 let mut audit = [0.0; 2];
-                for (l, (f_out, t_out)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                    let a = b * BLOCK + l;
-                    let mut f = state.mass[a] * gravity;
-                    let mut t = DVec3::ZERO;
-                    for k in row[a] as usize..row[a + 1] as usize {
-                        let kl = k - first_pair;
-                        let mut none = DVec3::ZERO;
-                        let spring = springs.get_mut(kl).unwrap_or(&mut none);
-                        let r = pair_contact(
-                            &law,
-                            &geo,
-                            &state,
-                            (a, jj[k] as usize, image[k]),
-                            spring,
-                            spins.get_mut(kl),
-                            dt,
-                        );
-                        audit[0] += r.dissipated;
-                        audit[1] += r.work;
-                        match r.result {
-                            None => flags[kl] = if r.dissipated != 0.0 { FLAG_OPENED } else { 0 },
-                            Some(c) => {
-                                flags[kl] = FLAG_TOUCHING | if c.sliding { FLAG_SLIDING } else { 0 };
-                                results[kl] = PairForce { force: c.force, torque_j: c.torque_j };
-                                f += c.force;
-                                t += c.torque_i;
+                PENDING.with_borrow_mut(|pending| {
+                    pending.inp.len = 0;
+                    for a in first..first + blk.force.len() {
+                        for k in row[a] as usize..row[a + 1] as usize {
+                            let queued = pending.push_if_touching(
+                                &law,
+                                &geo,
+                                &state,
+                                (a, jj[k] as usize, image[k], shift[k]),
+                                k,
+                                &mut blk,
+                                &mut audit,
+                            );
+                            if queued == BATCH {
+                                pending.flush(&law, &geo, &state, dt, &mut blk, &mut audit);
                             }
                         }
                     }
+                    pending.flush(&law, &geo, &state, dt, &mut blk, &mut audit);
+                });
+                for l in 0..blk.force.len() {
+                    let a = first + l;
                     let ws = &mut wsprings[l * stride..(l + 1) * stride];
                     let wo = &mut wouts[l * stride..(l + 1) * stride];
                     let wspin = wspins.get_mut(l * stride..(l + 1) * stride).unwrap_or_default();
-                    let w_audit = wall_contacts(&law, walls, &state, a, (ws, wspin, wo), &mut f, &mut t, dt);
+                    let w_audit = wall_contacts(
+                        &law,
+                        walls,
+                        &state,
+                        a,
+                        (ws, wspin, wo),
+                        &mut blk.force[l],
+                        &mut blk.torque[l],
+                        dt,
+                    );
                     if state.inv_mass[a] != 0.0 {
                         audit[0] += w_audit[0];
                         audit[1] += w_audit[1];
                     }
-                    *f_out = f;
-                    *t_out = t;
                 }
                 audit
             })
@@ -509,26 +540,40 @@ impl Simulation {
         // Phase 2: the pairs where each particle is j.
         let sector = self.sector;
         let pairs = &self.pairs;
-        p.force.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().for_each(|(a, (force, torque))| {
-            for &k in &pairs.col_entries[pairs.col_offsets[a] as usize..pairs.col_offsets[a + 1] as usize] {
-                let k = k as usize;
-                if pairs.flags[k] & FLAG_TOUCHING == 0 {
-                    continue;
+        let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
+        p.force
+            .par_iter_mut()
+            .zip(p.torque.par_iter_mut())
+            .zip(p.vel.par_iter_mut().zip(p.omega.par_iter_mut()))
+            .enumerate()
+            .for_each(|(a, ((force, torque), (v, w)))| {
+                for &k in &pairs.col_entries[pairs.col_offsets[a] as usize..pairs.col_offsets[a + 1] as usize] {
+                    let k = k as usize;
+                    if pairs.flags[k] & FLAG_TOUCHING == 0 {
+                        continue;
+                    }
+                    let r = &pairs.results[k];
+                    if pairs.image[k] == 0 {
+                        *force -= r.force;
+                        *torque += r.torque_j;
+                    } else {
+                        // The pair was evaluated with this particle's image rotated by image Θ;
+                        // bring its force and torque back into the particle's frame.
+                        let sec = sector.as_ref().expect("pair image without a sector");
+                        let back = -(pairs.image[k] as i32);
+                        *force -= sec.rotate(r.force, back);
+                        *torque += sec.rotate(r.torque_j, back);
+                    }
                 }
-                let r = &pairs.results[k];
-                if pairs.image[k] == 0 {
-                    *force -= r.force;
-                    *torque += r.torque_j;
-                } else {
-                    // The pair was evaluated with this particle's image rotated by image Θ;
-                    // bring its force and torque back into the particle's frame.
-                    let sec = sector.as_ref().expect("pair image without a sector");
-                    let back = -(pairs.image[k] as i32);
-                    *force -= sec.rotate(r.force, back);
-                    *torque += sec.rotate(r.torque_j, back);
+                // The second half kick of the step, while the sums are in registers.
+                if let Some(h) = kick {
+                    let im = inv_mass[a];
+                    if im != 0.0 {
+                        *v += *force * (im * h);
+                        *w += *torque * (inv_inertia[a] * h);
+                    }
                 }
-            }
-        });
+            });
         if spring_dt > 0.0 {
             let (d, w) = audit.iter().fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
             self.audit.dissipated += d;
@@ -641,6 +686,8 @@ impl Simulation {
 /// The particle state a force evaluation reads (while it writes forces and torques).
 #[derive(Debug, Clone, Copy)]
 struct StateView<'a> {
+    /// Some particle is glued or fixed (pairs may then take work from a prescribed partner).
+    any_prescribed: bool,
     pos: &'a [DVec3],
     vel: &'a [DVec3],
     omega: &'a [DVec3],
@@ -717,73 +764,226 @@ fn wall_contacts(
 struct PairFrame {
     pbc: PeriodicBox,
     sector: Option<Sector>,
+    /// How a pair's separation is resolved: the plain difference (no periodic axis), plus the
+    /// pair's stored periodic shift (periodic box without a sector), or the minimum image.
+    separation: Separation,
+    /// The vector of every `shift_code` [m].
+    shifts: [DVec3; 27],
 }
 
-/// One particle pair's contact at the current state: force, torques, updated springs, all in
-/// i's frame (j enters as its image rotated by `image` Θ). Returns an empty result (and zeroes
-/// the springs) when the pair does not touch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Separation {
+    Plain,
+    Shifted,
+    MinImage,
+}
+
+impl PairFrame {
+    fn new(pbc: PeriodicBox, sector: Option<Sector>) -> Self {
+        let separation = match (pbc.any_periodic(), sector.is_some()) {
+            (false, _) => Separation::Plain,
+            (true, false) => Separation::Shifted,
+            (true, true) => Separation::MinImage,
+        };
+        Self { pbc, sector, separation, shifts: shift_vectors(pbc.len) }
+    }
+
+    /// r_i − x_j resolved to the minimum image; `shift` is the pair's `shift_code`. The stored
+    /// shift gives the same bits as `min_image` (x − L is x + (−L)), without its tests.
+    #[inline(always)]
+    fn separation(&self, x_i: DVec3, x_j: DVec3, shift: u8) -> DVec3 {
+        match self.separation {
+            Separation::Plain => x_i - x_j,
+            Separation::Shifted => (x_i - x_j) + self.shifts[shift as usize],
+            Separation::MinImage => self.pbc.min_image(x_i - x_j),
+        }
+    }
+}
+
+/// The per-pair arrays of one block of owners (slots from `first_pair`) and the force and
+/// torque sums of its particles (slots from `first`).
+struct BlockPairs<'a> {
+    /// Tangential springs (empty without friction and spin resistance).
+    springs: &'a mut [DVec3],
+    /// Rolling and torsion springs (empty without spin resistance).
+    spins: &'a mut [SpinSprings],
+    flags: &'a mut [u8],
+    results: &'a mut [PairForce],
+    force: &'a mut [DVec3],
+    torque: &'a mut [DVec3],
+    first_pair: usize,
+    first: usize,
+}
+
+thread_local! {
+    /// Each worker thread's queue of touching pairs (about 21 KB, kept rather than zeroed anew
+    /// for every block).
+    static PENDING: std::cell::RefCell<PendingPairs> = std::cell::RefCell::new(PendingPairs::default());
+}
+
+/// Touching pairs waiting for the batched law, in slot order.
+struct PendingPairs {
+    inp: BatchIn,
+    out: BatchOut,
+    /// Pair slot (relative to the block), owner i, partner j and j's image of each lane.
+    slot: [u32; BATCH],
+    owner: [u32; BATCH],
+    partner: [u32; BATCH],
+    image: [i8; BATCH],
+}
+
+impl Default for PendingPairs {
+    fn default() -> Self {
+        Self {
+            inp: BatchIn::default(),
+            out: BatchOut::default(),
+            slot: [0; BATCH],
+            owner: [0; BATCH],
+            partner: [0; BATCH],
+            image: [0; BATCH],
+        }
+    }
+}
+
+/// Position, velocity and spin of partner `j` as pair partner: its image rotated by `image` Θ.
 #[inline(always)]
-fn pair_contact(
-    law: &Law,
-    frame: &PairFrame,
-    p: &StateView<'_>,
-    (i, j, image): (usize, usize, i8),
-    spring: &mut DVec3,
-    spin: Option<&mut SpinSprings>,
-    dt: f64,
-) -> PairStep {
-    let (x_j, v_j, w_j) = match (image, &frame.sector) {
+fn partner_state(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> (DVec3, DVec3, DVec3) {
+    match (image, &frame.sector) {
         (0, _) | (_, None) => (p.pos[j], p.vel[j], p.omega[j]),
         (k, Some(sec)) => {
             let k = k as i32;
             (sec.rotate(p.pos[j], k), sec.rotate(p.vel[j], k), sec.rotate(p.omega[j], k))
         }
-    };
-    let r_ij = frame.pbc.min_image(p.pos[i] - x_j);
-    let Some(g) = pair_geometry(r_ij, p.radius[i], p.radius[j]) else {
-        let dissipated = if *spring == DVec3::ZERO { 0.0 } else { energy::dropped_spring(law, *spring) };
-        *spring = DVec3::ZERO;
-        if let Some(s) = spin {
-            *s = SpinSprings::default();
+    }
+}
+
+impl PendingPairs {
+    /// Tests pair slot `k` = (i, j, image) for contact. A pair that does not touch has its
+    /// springs dropped (the energy they held counts as dissipated) and its flags set here; a
+    /// touching one is queued. Returns the number of queued pairs.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn push_if_touching(
+        &mut self,
+        law: &Law,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        (i, j, image, shift): (usize, usize, i8, u8),
+        k: usize,
+        blk: &mut BlockPairs<'_>,
+        audit: &mut [f64; 2],
+    ) -> usize {
+        let kl = k - blk.first_pair;
+        let x_j = match (image, &frame.sector) {
+            (0, _) | (_, None) => p.pos[j],
+            (m, Some(sec)) => sec.rotate(p.pos[j], m as i32),
+        };
+        let r = frame.separation(p.pos[i], x_j, shift);
+        let d2 = r.length_squared();
+        let (a_i, a_j) = (p.radius[i], p.radius[j]);
+        let sum = a_i + a_j;
+        if d2 >= sum * sum {
+            let dissipated = match blk.springs.get_mut(kl) {
+                Some(s) if *s != DVec3::ZERO => {
+                    let e = energy::dropped_spring(law, *s);
+                    *s = DVec3::ZERO;
+                    e
+                }
+                _ => 0.0,
+            };
+            if let Some(s) = blk.spins.get_mut(kl) {
+                *s = SpinSprings::default();
+            }
+            blk.flags[kl] = if dissipated != 0.0 { FLAG_OPENED } else { 0 };
+            audit[0] += dissipated;
+            return self.inp.len;
         }
-        return PairStep { result: None, dissipated, work: 0.0 };
-    };
-    let v_ij = contact_velocity(&g, p.vel[i], v_j, p.omega[i], w_j);
-    let (r, dissipated) = law.evaluate_with_energy(&g, v_ij, *spring, dt);
-    // Work done on the pair by a prescribed partner: the force times the velocity of that
-    // partner's material at the contact point.
-    let f = r.f_normal + r.f_tangential;
-    let work = if p.inv_mass[j] == 0.0 {
+        let (_, v_j, w_j) = partner_state(frame, p, j, image);
+        let (v_i, w_i) = (p.vel[i], p.omega[i]);
+        let spring = blk.springs.get(kl).copied().unwrap_or(DVec3::ZERO);
+        let dv = v_i - v_j;
+        let (n, b) = (self.inp.len, &mut self.inp);
+        assert!(n < BATCH, "the queue is flushed when full");
+        (b.rx[n], b.ry[n], b.rz[n], b.d2[n]) = (r.x, r.y, r.z, d2);
+        (b.ai[n], b.aj[n]) = (a_i, a_j);
+        (b.dvx[n], b.dvy[n], b.dvz[n]) = (dv.x, dv.y, dv.z);
+        (b.wix[n], b.wiy[n], b.wiz[n]) = (w_i.x, w_i.y, w_i.z);
+        (b.wjx[n], b.wjy[n], b.wjz[n]) = (w_j.x, w_j.y, w_j.z);
+        (b.sx[n], b.sy[n], b.sz[n]) = (spring.x, spring.y, spring.z);
+        (self.slot[n], self.owner[n], self.partner[n], self.image[n]) = (kl as u32, i as u32, j as u32, image);
+        b.len += 1;
+        b.len
+    }
+
+    /// Runs the law on the queued pairs and stores their results: springs, flags, the force
+    /// and j's torque in the slot, the force and i's torque summed into i; rolling and torsion
+    /// and the work of prescribed partners per pair.
+    fn flush(
+        &mut self,
+        law: &Law,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        dt: f64,
+        blk: &mut BlockPairs<'_>,
+        audit: &mut [f64; 2],
+    ) {
+        if self.inp.len == 0 {
+            return;
+        }
+        batch::evaluate(law, dt, &self.inp, &mut self.out);
+        let o = &self.out;
+        let spin = law.has_spin_resistance();
+        for l in 0..self.inp.len.min(BATCH) {
+            let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
+            let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
+            let mut torque_i = DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]);
+            let mut torque_j = DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]);
+            let mut work = 0.0;
+            if spin || (p.any_prescribed && (p.inv_mass[i] == 0.0 || p.inv_mass[j] == 0.0)) {
+                let n = DVec3::new(o.nx[l], o.ny[l], o.nz[l]);
+                let g = Geometry { n, overlap: o.overlap[l], lever_i: o.lever_i[l], lever_j: o.lever_j[l] };
+                let (_, v_j, w_j) = partner_state(frame, p, j, self.image[l]);
+                work = prescribed_work(p, (i, j), &g, f, v_j, w_j, dt);
+                if let Some(s) = blk.spins.get_mut(kl) {
+                    let a_red = reduced_radius(p.radius[i], p.radius[j]);
+                    let fn_n = (o.fn_mag[l] * n).dot(n);
+                    let t = law.spin_torque(&g, a_red, p.omega[i] - w_j, fn_n, s, dt);
+                    torque_i += t;
+                    torque_j -= t;
+                }
+            }
+            if let Some(s) = blk.springs.get_mut(kl) {
+                *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
+            }
+            blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
+            blk.results[kl] = PairForce { force: f, torque_j };
+            blk.force[i - blk.first] += f;
+            blk.torque[i - blk.first] += torque_i;
+            audit[0] += o.dissipated[l];
+            audit[1] += work;
+        }
+        self.inp.len = 0;
+    }
+}
+
+/// Work done on a touching pair by a prescribed partner over the step [J]: the force on i, `f`,
+/// times the velocity of that partner's material at the contact point (j's image moving with
+/// `v_j`, `w_j`); zero when both are free.
+#[inline]
+fn prescribed_work(
+    p: &StateView<'_>,
+    (i, j): (usize, usize),
+    g: &Geometry,
+    f: DVec3,
+    v_j: DVec3,
+    w_j: DVec3,
+    dt: f64,
+) -> f64 {
+    if p.inv_mass[j] == 0.0 {
         f.dot(v_j + g.lever_j * w_j.cross(g.n)) * dt
     } else if p.inv_mass[i] == 0.0 {
         -f.dot(p.vel[i] - g.lever_i * p.omega[i].cross(g.n)) * dt
     } else {
         0.0
-    };
-    *spring = r.spring;
-    let (mut torque_i, mut torque_j) = (r.torque_i, r.torque_j);
-    if let Some(s) = spin {
-        let a_red = reduced_radius(p.radius[i], p.radius[j]);
-        let t = law.spin_torque(&g, a_red, p.omega[i] - w_j, r.f_normal.dot(g.n), s, dt);
-        torque_i += t;
-        torque_j -= t;
     }
-    PairStep { result: Some(PairResult { force: f, torque_i, torque_j, sliding: r.sliding }), dissipated, work }
-}
-
-/// A pair's step: its contact (if touching) and its energy audit [J].
-#[derive(Debug, Clone, Copy)]
-struct PairStep {
-    result: Option<PairResult>,
-    dissipated: f64,
-    work: f64,
-}
-
-/// What a touching pair stores for the gather.
-#[derive(Debug, Clone, Copy)]
-struct PairResult {
-    force: DVec3,
-    torque_i: DVec3,
-    torque_j: DVec3,
-    sliding: bool,
 }

@@ -360,7 +360,7 @@ fn bench(
     }
     let wall = started.elapsed().as_secs_f64();
     let t = sim.timers;
-    let stepping = t.kick + t.drift + t.neighbor + t.forces;
+    let stepping = t.integration + t.neighbor + t.forces;
     let n = sim.particles.len() as f64;
     let pct = |x: f64| 100.0 * x / stepping;
     println!("scene                      {} ({} particles, dt = {:.3e} s)", spec.name, sim.particles.len(), sim.dt);
@@ -383,13 +383,11 @@ fn bench(
     );
     println!("memory per particle [B]    {:.0}", sim.memory_bytes() as f64 / n);
     println!(
-        "time split [%]             forces {:.1}, neighbor {:.1} (rebuilds and sorts {:.1}), integration {:.1} (kick {:.1}, drift {:.1}), output 0 (none in bench)",
+        "time split [%]             forces {:.1} (with the second half kick), neighbor {:.1} (rebuilds and sorts), integration {:.1} (first half kick, drift, rebuild check), output 0 (none in bench)",
         pct(t.forces),
         pct(t.neighbor),
-        pct(t.rebuild),
-        pct(t.kick + t.drift),
-        pct(t.kick),
-        pct(t.drift)
+        pct(t.integration),
     );
+    println!("state digest               {:016x}  (positions, velocities, spins in id order)", sim.particles.digest());
     Ok(ExitCode::SUCCESS)
 }

@@ -24,6 +24,10 @@ pub struct PairList {
     /// Angular-periodic image of j seen from i: the partner is j rotated by `image` Θ
     /// (always 0 without a sector). Kept up to date when particles wrap.
     pub image: Vec<i8>,
+    /// Periodic-box image of j seen from i, as a `shift_code`: r_i − r_j + `shift_vector` is
+    /// the pair's minimum-image separation (set at each build, kept up to date when particles
+    /// wrap, so the pair loop needs no minimum-image test).
+    pub shift: Vec<u8>,
     /// Tangential spring ξ [m] (zero while not touching).
     pub spring: Vec<DVec3>,
     /// Rolling and torsion springs, one per pair when `spin_enabled`, else empty.
@@ -59,6 +63,30 @@ pub struct PairForce {
     pub force: DVec3,
     /// Torque on j [N m].
     pub torque_j: DVec3,
+}
+
+/// `shift_code` of a pair without a periodic shift.
+pub const NO_SHIFT: u8 = 13;
+
+/// The code of a periodic shift by `s` ∈ {−1, 0, 1}³ box edges: Σ (s_k + 1) 3^k.
+#[inline]
+pub fn shift_code(s: [i8; 3]) -> u8 {
+    ((s[0] + 1) + 3 * (s[1] + 1) + 9 * (s[2] + 1)) as u8
+}
+
+/// The shift [m] of every `shift_code` for the box edges `len`.
+pub fn shift_vectors(len: DVec3) -> [DVec3; 27] {
+    std::array::from_fn(|c| {
+        let s = |k: u32| ((c as i32 / 3i32.pow(k)) % 3 - 1) as f64;
+        DVec3::new(s(0) * len.x, s(1) * len.y, s(2) * len.z)
+    })
+}
+
+/// The `shift_code` that takes the separation `d` to its minimum image `m = pbc.min_image(d)`.
+#[inline]
+fn shift_of(d: DVec3, m: DVec3) -> u8 {
+    let sign = |a: f64, b: f64| (b > a) as i8 - (b < a) as i8;
+    shift_code([sign(d.x, m.x), sign(d.y, m.y), sign(d.z, m.z)])
 }
 
 /// `flags` bit: the pair touched in the last evaluation.
@@ -162,6 +190,7 @@ impl PairList {
         self.i.capacity() * 4
             + self.j.capacity() * 4
             + self.image.capacity()
+            + self.shift.capacity()
             + (self.spring.capacity() + self.ref_pos.capacity()) * size_of::<DVec3>()
             + self.spin.capacity() * size_of::<SpinSprings>()
             + self.flags.capacity()
@@ -184,13 +213,20 @@ impl PairList {
         Ok(())
     }
 
-    /// True when some particle moved more than half the skin since the last build.
-    pub fn needs_rebuild(&self, particles: &Particles, pbc: &PeriodicBox) -> bool {
+    /// True when some particle moved more than half the skin since the last build (the
+    /// reference positions follow the particles through periodic wraps).
+    pub fn needs_rebuild(&self, particles: &Particles) -> bool {
         if self.ref_pos.len() != particles.len() {
             return true;
         }
         let limit2 = 0.25 * self.skin * self.skin;
-        particles.pos.par_iter().zip(&self.ref_pos).any(|(p, r)| pbc.min_image(*p - *r).length_squared() > limit2)
+        particles.pos.par_iter().zip(&self.ref_pos).any(|(p, r)| (*p - *r).length_squared() > limit2)
+    }
+
+    /// The positions at the last build (empty when the list must be built) and the squared
+    /// displacement [m²] beyond which it must be rebuilt, (skin/2)².
+    pub fn displacement_reference(&self) -> (&[DVec3], f64) {
+        (&self.ref_pos, 0.25 * self.skin * self.skin)
     }
 
     /// Rebuilds the list from the current positions, carrying springs of surviving pairs.
@@ -221,7 +257,7 @@ impl PairList {
         // Each particle's partners in parallel (blocks of particles, results in particle order,
         // so the list is the same for any thread count), then concatenated.
         let skin = self.skin;
-        let partners = |a: usize, stencil: &mut Vec<usize>, out: &mut Vec<(u32, u32, i8)>| {
+        let partners = |a: usize, stencil: &mut Vec<usize>, out: &mut Vec<(u32, u32, i8, u8)>| {
             let pa = particles.pos[a];
             let ra = particles.radius[a];
             let free_a = particles.kind[a] == Kind::Free;
@@ -235,15 +271,17 @@ impl PairList {
                         continue;
                     }
                     let cut = ra + particles.radius[b] + skin;
-                    if pbc.min_image(pa - site_pos[q]).length_squared() < cut * cut {
-                        out.push((a as u32, b as u32, site_image[q]));
+                    let d = pa - site_pos[q];
+                    let m = pbc.min_image(d);
+                    if m.length_squared() < cut * cut {
+                        out.push((a as u32, b as u32, site_image[q], shift_of(d, m)));
                     }
                 }
             }
             out[first..].sort_unstable();
         };
         const BLOCK: usize = 512;
-        let blocks: Vec<Vec<(u32, u32, i8)>> = (0..n.div_ceil(BLOCK))
+        let blocks: Vec<Vec<(u32, u32, i8, u8)>> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
             .map(|blk| {
                 let mut stencil = Vec::with_capacity(27);
@@ -255,13 +293,14 @@ impl PairList {
             })
             .collect();
         let total: usize = blocks.iter().map(Vec::len).sum();
-        let (mut new_i, mut new_j, mut new_image) =
-            (Vec::with_capacity(total), Vec::with_capacity(total), Vec::with_capacity(total));
+        let (mut new_i, mut new_j) = (Vec::with_capacity(total), Vec::with_capacity(total));
+        let (mut new_image, mut new_shift) = (Vec::with_capacity(total), Vec::with_capacity(total));
         for block in &blocks {
-            for &(a, b, image) in block {
+            for &(a, b, image, shift) in block {
                 new_i.push(a);
                 new_j.push(b);
                 new_image.push(image);
+                new_shift.push(shift);
             }
         }
         // Carry springs: both lists are sorted by (i, j).
@@ -287,6 +326,7 @@ impl PairList {
         self.i = new_i;
         self.j = new_j;
         self.image = new_image;
+        self.shift = new_shift;
         self.spring = new_spring;
         self.spin = new_spin;
         let m = self.i.len();
@@ -340,6 +380,26 @@ impl PairList {
         }
     }
 
+    /// Particle `p` wrapped across the periodic box: it moved by `w` box edges (each −1, 0 or
+    /// 1; `delta` [m] is that move). Updates the periodic shifts of its pairs and its reference
+    /// position, so that separations and the rebuild check are unchanged by the wrap.
+    pub fn on_box_wrap(&mut self, p: usize, w: [i8; 3], delta: DVec3) {
+        if self.row.len() <= p {
+            return; // no list yet: the next build sets every shift
+        }
+        let step = (w[0] as i32 + 3 * w[1] as i32 + 9 * w[2] as i32) as i16;
+        let moved = |code: &mut u8, by: i16| *code = (*code as i16 + by) as u8;
+        for pair in self.row[p] as usize..self.row[p + 1] as usize {
+            moved(&mut self.shift[pair], -step);
+        }
+        for &pair in &self.col_entries[self.col_offsets[p] as usize..self.col_offsets[p + 1] as usize] {
+            moved(&mut self.shift[pair as usize], step);
+        }
+        if let Some(r) = self.ref_pos.get_mut(p) {
+            *r += delta;
+        }
+    }
+
     /// The particles were reordered (`new slot = inverse[old slot]`): carries every pair's
     /// springs to the new slots and forces a rebuild before the next use. A pair whose slots
     /// swap order changes owner: its springs move into the new owner's frame (ξ and the torsion
@@ -379,6 +439,16 @@ impl PairList {
                     } else {
                         s
                     }
+                })
+                .collect();
+        }
+        if self.shift.len() == m {
+            // A swapped pair sees the opposite periodic shift: code c becomes 26 − c.
+            self.shift = moved
+                .iter()
+                .map(|&(a, _, _, k)| {
+                    let c = self.shift[k as usize];
+                    if swapped(k as usize, a) { 26 - c } else { c }
                 })
                 .collect();
         }

@@ -103,6 +103,24 @@ impl Particles {
         gather(&mut self.kind, order);
     }
 
+    /// A 64-bit FNV-1a digest of every position, velocity and spin bit, in id order: equal
+    /// digests mean (up to hash collisions) bit-identical states, whatever the storage order.
+    pub fn digest(&self) -> u64 {
+        let mut slots: Vec<usize> = (0..self.len()).collect();
+        slots.sort_unstable_by_key(|&s| self.id[s]);
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for s in slots {
+            for v in [self.pos[s], self.vel[s], self.omega[s]] {
+                for x in v.to_array() {
+                    for byte in x.to_bits().to_le_bytes() {
+                        h = (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3);
+                    }
+                }
+            }
+        }
+        h
+    }
+
     pub fn radius_max(&self) -> f64 {
         self.radius.iter().copied().fold(0.0, f64::max)
     }

@@ -210,3 +210,38 @@ fn initial_force_evaluation_does_not_advance_springs() {
     sim.step();
     assert!(sim.wall_springs[0].x > 0.0, "the first step advances the spring");
 }
+
+/// The pair loop reads each pair's separation as r_i − r_j plus the periodic shift stored at
+/// the last build, kept up to date when particles wrap across the box (no minimum-image test
+/// per pair and step). Pins that it always equals the minimum image, through wraps and
+/// rebuilds, with friction on (so wrapped particles carry springs).
+#[test]
+fn pair_shifts_follow_particles_through_periodic_wraps() {
+    use shearcell_sim::neighbor::{NO_SHIFT, shift_vectors};
+    let (p, pbc) = gas(5, 0.5, 3);
+    let pr = params(100.0, 0.002, 0.5, true);
+    let dt = dt_for(&p, pr.kn, 0.02);
+    let mut sim = sim_of(p, &pr, dt, DVec3::ZERO, vec![], pbc);
+    sim.ensure_forces();
+    let shifts = shift_vectors(pbc.len);
+    let start = sim.particles.pos.clone();
+    let (mut wraps, mut shifted_pairs, mut checked) = (0usize, 0usize, 0usize);
+    for _ in 0..1500 {
+        let before = sim.particles.pos.clone();
+        sim.step();
+        let p = &sim.particles;
+        wraps += before.iter().zip(&p.pos).filter(|(a, b)| (**a - **b).abs().max_element() > 0.5 * pbc.len.x).count();
+        for k in 0..sim.pairs.len() {
+            let (i, j) = (sim.pairs.i[k] as usize, sim.pairs.j[k] as usize);
+            let d = p.pos[i] - p.pos[j];
+            let shifted = d + shifts[sim.pairs.shift[k] as usize];
+            assert_eq!(shifted, pbc.min_image(d), "pair {k} ({i}, {j}) at step {}", sim.step);
+            shifted_pairs += (sim.pairs.shift[k] != NO_SHIFT) as usize;
+            checked += 1;
+        }
+    }
+    assert!(wraps > 50, "only {wraps} wraps across the box");
+    assert!(shifted_pairs > checked / 100, "{shifted_pairs} of {checked} pair checks across a face");
+    assert!(sim.pairs.builds > 5, "{} builds", sim.pairs.builds);
+    assert_ne!(start, sim.particles.pos);
+}

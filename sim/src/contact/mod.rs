@@ -6,6 +6,7 @@
 //! contact point is r_i − (a_i − δ/2) n; the relative velocity of the contact point is
 //! v_ij = v_i − v_j − (a_i − δ/2) ω_i × n − (a_j − δ/2) ω_j × n; forces are those on i.
 
+pub mod batch;
 pub mod energy;
 pub mod normal;
 pub mod spin;
