@@ -466,7 +466,7 @@ impl Simulation {
             .into_par_iter()
             .zip(split_rows(&mut pairs.spin, &bounds))
             .zip(split_rows(&mut pairs.flags, &bounds).into_par_iter().zip(split_rows(&mut pairs.results, &bounds)));
-        let any_prescribed = p.inv_mass.iter().any(|&m| m == 0.0);
+        let any_prescribed = p.inv_mass.contains(&0.0);
         let state = StateView {
             any_prescribed,
             pos: &p.pos,

@@ -384,9 +384,12 @@ mod tests {
         DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * (2.0 * scale)
     }
 
+    /// One contact: r_i − r_j, a_i, a_j, v_i, v_j, ω_i, ω_j, carried spring.
+    type Case = (DVec3, f64, f64, DVec3, DVec3, DVec3, DVec3, DVec3);
+
     /// Random touching contacts: overlaps up to 5 % of the radii, velocities up to 0.5 m/s or
     /// 0.1 mm/s, spins up to 500 or 0.1 1/s, springs zero (fresh contacts), small (sticking) or large (sliding).
-    fn random_batch(rng: &mut Rng) -> (BatchIn, Vec<(DVec3, f64, f64, DVec3, DVec3, DVec3, DVec3, DVec3)>) {
+    fn random_batch(rng: &mut Rng) -> (BatchIn, Vec<Case>) {
         let mut b = BatchIn { len: BATCH - 3, ..Default::default() };
         let mut cases = Vec::new();
         for l in 0..b.len {
