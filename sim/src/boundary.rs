@@ -44,6 +44,12 @@ impl PeriodicBox {
         )
     }
 
+    /// True when `p` lies in [min, min + len) along every periodic axis.
+    #[inline]
+    pub fn contains(&self, p: DVec3) -> bool {
+        (0..3).all(|k| !self.periodic[k] || (p[k] >= self.min[k] && p[k] < self.min[k] + self.len[k]))
+    }
+
     /// `p` wrapped into the box along the periodic axes (particles move far less than a box
     /// length per step, so one shift is enough).
     #[inline]

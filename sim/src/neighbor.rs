@@ -257,13 +257,18 @@ impl PairList {
         // Each particle's partners in parallel (blocks of particles, results in particle order,
         // so the list is the same for any thread count), then concatenated.
         let skin = self.skin;
-        let partners = |a: usize, stencil: &mut Vec<usize>, out: &mut Vec<(u32, u32, i8, u8)>| {
+        // With at least 3 cells along every periodic axis and every site inside the box, each
+        // cell of a stencil is one periodic image: its shift is known once per cell instead of
+        // a minimum-image test per candidate (the same bits: x − L is x + (−L)).
+        let shifts = shift_vectors(pbc.len);
+        let cell_shifts = grid.distinct_images() && site_pos.iter().all(|x| pbc.contains(*x));
+        let partners = |a: usize, stencil: &mut Vec<(usize, u8)>, out: &mut Vec<(u32, u32, i8, u8)>| {
             let pa = particles.pos[a];
             let ra = particles.radius[a];
             let free_a = particles.kind[a] == Kind::Free;
             let first = out.len();
             grid.stencil(grid.cell_of(pa), stencil);
-            for &c in stencil.iter() {
+            for &(c, cell_shift) in stencil.iter() {
                 for &q in &cells.members[cells.start[c]..cells.start[c + 1]] {
                     let q = q as usize;
                     let b = site_owner[q] as usize;
@@ -272,9 +277,14 @@ impl PairList {
                     }
                     let cut = ra + particles.radius[b] + skin;
                     let d = pa - site_pos[q];
-                    let m = pbc.min_image(d);
+                    let (m, shift) = if cell_shifts {
+                        (d + shifts[cell_shift as usize], cell_shift)
+                    } else {
+                        let m = pbc.min_image(d);
+                        (m, shift_of(d, m))
+                    };
                     if m.length_squared() < cut * cut {
-                        out.push((a as u32, b as u32, site_image[q], shift_of(d, m)));
+                        out.push((a as u32, b as u32, site_image[q], shift));
                     }
                 }
             }
@@ -597,8 +607,16 @@ impl CellGrid {
         (z * self.dims[1] + y) * self.dims[0] + x
     }
 
-    /// The distinct cells of the 3×3×3 block around `cell` (wrapped on periodic axes).
-    fn stencil(&self, cell: usize, out: &mut Vec<usize>) {
+    /// True when the 3×3×3 block around any cell holds 27 distinct cells on the periodic axes
+    /// (at least 3 cells along each), so that each stencil cell is one periodic image.
+    fn distinct_images(&self) -> bool {
+        (0..3).all(|k| !self.periodic[k] || self.dims[k] >= 3)
+    }
+
+    /// The distinct cells of the 3×3×3 block around `cell` (wrapped on periodic axes), each with
+    /// the `shift_code` of the periodic image it stands for (meaningful when
+    /// `distinct_images`).
+    fn stencil(&self, cell: usize, out: &mut Vec<(usize, u8)>) {
         out.clear();
         let x = cell % self.dims[0];
         let y = (cell / self.dims[0]) % self.dims[1];
@@ -606,29 +624,32 @@ impl CellGrid {
         let c = [x, y, z];
         // Up to three distinct coordinates per axis (fewer when an axis has < 3 cells), kept in
         // fixed arrays: this runs once per particle and rebuild.
-        let mut ranges = [[0usize; 3]; 3];
+        // A cell reached by wrapping below 0 holds sites one box edge up: their image is the
+        // site minus L, so r_i − r_j gains +L (shift +1); wrapping above the top, −1.
+        let mut ranges = [[(0usize, 0i8); 3]; 3];
         let mut counts = [0usize; 3];
         for k in 0..3 {
             let d = self.dims[k] as isize;
             for off in -1isize..=1 {
                 let v = c[k] as isize + off;
-                let v = if self.periodic[k] {
-                    v.rem_euclid(d)
+                let (v, s) = if self.periodic[k] {
+                    (v.rem_euclid(d), (v < 0) as i8 - (v >= d) as i8)
                 } else if v < 0 || v >= d {
                     continue;
                 } else {
-                    v
-                } as usize;
-                if !ranges[k][..counts[k]].contains(&v) {
-                    ranges[k][counts[k]] = v;
+                    (v, 0)
+                };
+                let v = v as usize;
+                if !ranges[k][..counts[k]].iter().any(|&(u, _)| u == v) {
+                    ranges[k][counts[k]] = (v, s);
                     counts[k] += 1;
                 }
             }
         }
-        for &zz in &ranges[2][..counts[2]] {
-            for &yy in &ranges[1][..counts[1]] {
-                for &xx in &ranges[0][..counts[0]] {
-                    out.push((zz * self.dims[1] + yy) * self.dims[0] + xx);
+        for &(zz, sz) in &ranges[2][..counts[2]] {
+            for &(yy, sy) in &ranges[1][..counts[1]] {
+                for &(xx, sx) in &ranges[0][..counts[0]] {
+                    out.push(((zz * self.dims[1] + yy) * self.dims[0] + xx, shift_code([sx, sy, sz])));
                 }
             }
         }
