@@ -553,7 +553,8 @@ impl Simulation {
                         continue;
                     }
                     let r = &pairs.results[k];
-                    if pairs.image[k] == 0 {
+                    // (Without a sector every image is 0: its array is not read.)
+                    if sector.is_none() || pairs.image[k] == 0 {
                         *force -= r.force;
                         *torque += r.torque_j;
                     } else {
