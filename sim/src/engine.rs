@@ -554,16 +554,18 @@ impl Simulation {
                     }
                     let r = &pairs.results[k];
                     // (Without a sector every image is 0: its array is not read.)
-                    if sector.is_none() || pairs.image[k] == 0 {
-                        *force -= r.force;
-                        *torque += r.torque_j;
-                    } else {
-                        // The pair was evaluated with this particle's image rotated by image Θ;
-                        // bring its force and torque back into the particle's frame.
-                        let sec = sector.as_ref().expect("pair image without a sector");
-                        let back = -(pairs.image[k] as i32);
-                        *force -= sec.rotate(r.force, back);
-                        *torque += sec.rotate(r.torque_j, back);
+                    match sector.as_ref() {
+                        Some(sec) if pairs.image[k] != 0 => {
+                            // The pair was evaluated with this particle's image rotated by
+                            // image Θ; bring its force and torque back into the particle's frame.
+                            let back = -(pairs.image[k] as i32);
+                            *force -= sec.rotate(r.force, back);
+                            *torque += sec.rotate(r.torque_j, back);
+                        }
+                        _ => {
+                            *force -= r.force;
+                            *torque += r.torque_j;
+                        }
                     }
                 }
                 // The second half kick of the step, while the sums are in registers.
