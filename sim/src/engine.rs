@@ -430,20 +430,15 @@ impl Simulation {
         }
     }
 
-    /// Forces and torques of all contacts and gravity at the current state, advancing every
-    /// spring by v_t dt (the force evaluation of a step).
-    pub fn compute_forces(&mut self) {
-        self.evaluate_forces(self.dt, None);
-    }
-
     /// Forces and torques with the springs advanced by v_t `spring_dt` before the Coulomb cut
     /// (`spring_dt` = dt within a step, 0 for an evaluation at an instant already integrated);
     /// with `kick` = Some(h), each free particle's velocity and spin then take the half kick
     /// v += F/m h, ω += τ/I h (the end of a step).
     ///
     /// Phase 1, in fixed blocks of particles: each particle evaluates the pairs it owns (as i,
-    /// a contiguous range of slots), updating their springs and summing their forces on itself,
-    /// then its walls and gravity; the pair's force and j's torque stay in the slot. Phase 2:
+    /// a contiguous range of slots; touching ones through the batched law, in slot order),
+    /// updating their springs and summing onto gravity its pair forces, then its walls; the
+    /// pair's force and j's torque stay in the slot. Phase 2:
     /// each particle adds the pairs where it is j, in ascending i order. Both sums have a fixed
     /// order, and the energy audit is summed per block in block order: the result is the same
     /// for any thread count.

@@ -216,11 +216,11 @@ impl PairList {
     /// True when some particle moved more than half the skin since the last build (the
     /// reference positions follow the particles through periodic wraps).
     pub fn needs_rebuild(&self, particles: &Particles) -> bool {
-        if self.ref_pos.len() != particles.len() {
+        let (reference, limit2) = self.displacement_reference();
+        if reference.len() != particles.len() {
             return true;
         }
-        let limit2 = 0.25 * self.skin * self.skin;
-        particles.pos.par_iter().zip(&self.ref_pos).any(|(p, r)| (*p - *r).length_squared() > limit2)
+        particles.pos.par_iter().zip(reference).any(|(p, r)| (*p - *r).length_squared() > limit2)
     }
 
     /// The positions at the last build (empty when the list must be built) and the squared
