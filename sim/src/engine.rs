@@ -843,15 +843,13 @@ impl Default for PendingPairs {
     }
 }
 
-/// Position, velocity and spin of partner `j` as pair partner: its image rotated by `image` Θ.
+/// Velocity and spin of partner `j` as pair partner: its image rotated by `image` Θ (the
+/// position is rotated where the contact is tested).
 #[inline(always)]
-fn partner_state(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> (DVec3, DVec3, DVec3) {
+fn partner_motion(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> (DVec3, DVec3) {
     match (image, &frame.sector) {
-        (0, _) | (_, None) => (p.pos[j], p.vel[j], p.omega[j]),
-        (k, Some(sec)) => {
-            let k = k as i32;
-            (sec.rotate(p.pos[j], k), sec.rotate(p.vel[j], k), sec.rotate(p.omega[j], k))
-        }
+        (0, _) | (_, None) => (p.vel[j], p.omega[j]),
+        (k, Some(sec)) => (sec.rotate(p.vel[j], k as i32), sec.rotate(p.omega[j], k as i32)),
     }
 }
 
@@ -896,7 +894,7 @@ impl PendingPairs {
             audit[0] += dissipated;
             return self.inp.len;
         }
-        let (_, v_j, w_j) = partner_state(frame, p, j, image);
+        let (v_j, w_j) = partner_motion(frame, p, j, image);
         let (v_i, w_i) = (p.vel[i], p.omega[i]);
         let spring = blk.springs.get(kl).copied().unwrap_or(DVec3::ZERO);
         let dv = v_i - v_j;
@@ -940,7 +938,7 @@ impl PendingPairs {
             if spin || (p.any_prescribed && (p.inv_mass[i] == 0.0 || p.inv_mass[j] == 0.0)) {
                 let n = DVec3::new(o.nx[l], o.ny[l], o.nz[l]);
                 let g = Geometry { n, overlap: o.overlap[l], lever_i: o.lever_i[l], lever_j: o.lever_j[l] };
-                let (_, v_j, w_j) = partner_state(frame, p, j, self.image[l]);
+                let (v_j, w_j) = partner_motion(frame, p, j, self.image[l]);
                 work = prescribed_work(p, (i, j), &g, f, v_j, w_j, dt);
                 if let Some(s) = blk.spins.get_mut(kl) {
                     let a_red = reduced_radius(p.radius[i], p.radius[j]);
