@@ -19,13 +19,13 @@ use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::batch::{self, BATCH, BatchIn, BatchOut};
 use crate::contact::{Geometry, Law, SpinSprings, contact_velocity, energy, reduced_radius};
 use crate::neighbor::{
-    FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, PairForce, PairList, PairOut, shift_vectors, spatial_order,
+    FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, OWNER_BLOCK, PairList, PairOut, shift_vectors, spatial_order,
 };
 use crate::rng::Rng;
 use crate::state::{Kind, Particles, reorder_strided};
 use crate::walls::{Motion, Wall, WallContact, WallOut};
 
-/// The particles are put into a spatial (Morton) order at the start of every step whose number
+/// The particles are put into a spatial (row-of-cells) order at the start of every step whose number
 /// is a multiple of this (as LAMMPS `atom_modify sort`, whose default is also 1000 steps): a
 /// fixed schedule, so that a run resumed from a checkpoint (which stores the storage order)
 /// sorts at the same steps and stays bit-identical.
@@ -67,6 +67,8 @@ pub struct Simulation {
     pub speed_cap: Option<f64>,
     /// Wall-clock time spent in each phase of the step (for `sim bench`; not state).
     pub timers: StepTimers,
+    /// Results of the cross pairs within a force evaluation (scratch, kept to reuse its memory).
+    cross: Vec<CrossResult>,
     forces_valid: bool,
 }
 
@@ -171,6 +173,7 @@ impl Simulation {
             phase_start_step: 0,
             speed_cap: None,
             timers: StepTimers::default(),
+            cross: Vec::new(),
             forces_valid: false,
         }
     }
@@ -435,145 +438,225 @@ impl Simulation {
     /// with `kick` = Some(h), each free particle's velocity and spin then take the half kick
     /// v += F/m h, ω += τ/I h (the end of a step).
     ///
-    /// Phase 1, in fixed blocks of particles: each particle evaluates the pairs it owns (as i,
-    /// a contiguous range of slots; touching ones through the batched law, in slot order),
-    /// updating their springs and summing onto gravity its pair forces, then its walls; the
-    /// pair's force and j's torque stay in the slot. Phase 2:
-    /// each particle adds the pairs where it is j, in ascending i order. Both sums have a fixed
-    /// order, and the energy audit is summed per block in block order: the result is the same
-    /// for any thread count.
+    /// The particles are split into consecutive ranges, one per worker (`neighbor::Ranges`).
+    /// Phase 1: the pairs that cross from a range into a later one are evaluated and their
+    /// results kept. Phase 2, each range in parallel: every particle's sum starts from gravity
+    /// and the cross pairs where it is j; then the owners of the range, in blocks of
+    /// `OWNER_BLOCK`, evaluate their pairs in slot order (touching ones through the batched law),
+    /// each pair's force going to both particles at once, a cross pair's results taken at its
+    /// place in its owner's row; then each particle of the block adds its walls, and takes the
+    /// second half kick (its sum is complete: every pair where it is j has a smaller owner).
+    /// Each particle's sum thus runs gravity, the pairs where it is j in ascending i, its own
+    /// pairs in ascending j, its walls, whatever the split; the energy audit is summed per block,
+    /// in slot order, then in block order: the result is the same for any thread count.
     pub fn evaluate_forces(&mut self, spring_dt: f64, kick: Option<f64>) {
-        const BLOCK: usize = 256;
         let law = self.law;
         let dt = spring_dt;
         let geo = PairFrame::new(self.pbc, self.sector);
         let stride = self.wall_stride();
         let walls = &self.walls;
         let gravity = self.gravity;
-        let n = self.particles.len();
-        let p = &mut self.particles;
-        let pairs = &mut self.pairs;
-        let bounds: Vec<usize> = (0..=n.div_ceil(BLOCK)).map(|b| pairs.row[(b * BLOCK).min(n)] as usize).collect();
-        let wall_bounds: Vec<usize> = (0..=n.div_ceil(BLOCK)).map(|b| (b * BLOCK).min(n) * stride).collect();
-        let wall_spins = split_rows(&mut self.wall_spin, &wall_bounds);
-        let (row, jj, image, shift) = (&pairs.row, &pairs.j, &pairs.image, &pairs.shift);
-        let blocks = split_rows(&mut pairs.spring, &bounds)
-            .into_par_iter()
-            .zip(split_rows(&mut pairs.spin, &bounds))
-            .zip(split_rows(&mut pairs.flags, &bounds).into_par_iter().zip(split_rows(&mut pairs.results, &bounds)));
-        let any_prescribed = p.inv_mass.contains(&0.0);
-        let state = StateView {
-            any_prescribed,
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            radius: &p.radius,
-            mass: &p.mass,
-            inv_mass: &p.inv_mass,
-        };
-        let audit: Vec<[f64; 2]> = p
-            .force
-            .par_chunks_mut(BLOCK)
-            .zip(p.torque.par_chunks_mut(BLOCK))
-            .zip(self.wall_springs.par_chunks_mut(BLOCK * stride).zip(self.wall_out.par_chunks_mut(BLOCK * stride)))
-            .zip(blocks.zip(wall_spins))
-            .enumerate()
-            .map(|(b, (((force, torque), (wsprings, wouts)), (((springs, spins), (flags, results)), wspins)))| {
-                let first = b * BLOCK;
-                // Each particle's sums start from gravity, then its pairs in slot order (as the
-                // batches complete, which keeps that order), then its walls.
-                for (l, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                    *f = state.mass[first + l] * gravity;
-                    *t = DVec3::ZERO;
-                }
-                let mut blk =
-                    BlockPairs { springs, spins, flags, results, force, torque, first_pair: bounds[b], first };
-                let mut audit = [0.0; 2];
+        let Particles { pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, .. } = &mut self.particles;
+        let (pos, radius, mass, inv_mass, inv_inertia) = (&*pos, &*radius, &*mass, &*inv_mass, &*inv_inertia);
+        let any_prescribed = inv_mass.contains(&0.0);
+        let PairList { row, j: jj, image, shift, spring, spin, flags, results, ranges, .. } = &mut self.pairs;
+        let (row, jj, image, shift, ranges) = (&*row, &*jj, &*image, &*shift, &*ranges);
+        let bounds = &ranges.bounds;
+        let slot_bounds: Vec<usize> = bounds.iter().map(|&a| row[a] as usize).collect();
+        let cross = &mut self.cross;
+        cross.clear();
+        cross.resize(ranges.cross_count(), CrossResult::default());
+
+        // Phase 1: the cross pairs.
+        if ranges.cross_count() > 0 {
+            let state = StateView { any_prescribed, pos, vel, omega, base: 0, radius, inv_mass };
+            let parts: Vec<_> = split_rows(spring, &slot_bounds)
+                .into_iter()
+                .zip(split_rows(spin, &slot_bounds))
+                .zip(split_rows(flags, &slot_bounds).into_iter().zip(split_rows(results, &slot_bounds)))
+                .zip(split_rows(cross, &ranges.ord_bounds))
+                .enumerate()
+                .collect();
+            parts.into_par_iter().for_each(|(r, (((springs, spins), (flags, results)), cross))| {
+                let mut blk = BlockPairs {
+                    springs,
+                    spins,
+                    flags,
+                    results,
+                    force: &mut [],
+                    torque: &mut [],
+                    cross,
+                    first_pair: slot_bounds[r],
+                    first: bounds[r],
+                };
+                let mut unused = BlockAudit::default();
                 PENDING.with_borrow_mut(|pending| {
                     pending.inp.len = 0;
-                    for a in first..first + blk.force.len() {
-                        for k in row[a] as usize..row[a + 1] as usize {
-                            let queued = pending.push_if_touching(
+                    for a in bounds[r]..bounds[r + 1] {
+                        let cs = ranges.cross_start[a] as usize;
+                        let first_ord = ranges.cross_ord[a] as usize - ranges.ord_bounds[r];
+                        for k in cs..row[a + 1] as usize {
+                            let c = first_ord + (k - cs);
+                            let mut dropped = 0.0;
+                            let pair = (a, jj[k] as usize, image[k], shift[k]);
+                            match pending.push_if_touching(
                                 &law,
                                 &geo,
                                 &state,
-                                (a, jj[k] as usize, image[k], shift[k]),
+                                pair,
                                 k,
+                                c as u32,
                                 &mut blk,
-                                &mut audit,
-                            );
-                            if queued == BATCH {
-                                pending.flush(&law, &geo, &state, dt, &mut blk, &mut audit);
+                                &mut dropped,
+                            ) {
+                                None => blk.cross[c] = CrossResult { dropped, ..Default::default() },
+                                Some(BATCH) => pending.flush::<true>(&law, &geo, &state, dt, &mut blk, &mut unused),
+                                Some(_) => {}
                             }
                         }
                     }
-                    pending.flush(&law, &geo, &state, dt, &mut blk, &mut audit);
+                    pending.flush::<true>(&law, &geo, &state, dt, &mut blk, &mut unused);
                 });
-                for l in 0..blk.force.len() {
-                    let a = first + l;
-                    let ws = &mut wsprings[l * stride..(l + 1) * stride];
-                    let wo = &mut wouts[l * stride..(l + 1) * stride];
-                    let wspin = wspins.get_mut(l * stride..(l + 1) * stride).unwrap_or_default();
-                    let w_audit = wall_contacts(
-                        &law,
-                        walls,
-                        &state,
-                        a,
-                        (ws, wspin, wo),
-                        &mut blk.force[l],
-                        &mut blk.torque[l],
-                        dt,
-                    );
-                    if state.inv_mass[a] != 0.0 {
-                        audit[0] += w_audit[0];
-                        audit[1] += w_audit[1];
-                    }
-                }
-                audit
-            })
-            .collect();
-        // Phase 2: the pairs where each particle is j.
-        let sector = self.sector;
-        let pairs = &self.pairs;
-        let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
-        p.force
-            .par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .zip(p.vel.par_iter_mut().zip(p.omega.par_iter_mut()))
-            .enumerate()
-            .for_each(|(a, ((force, torque), (v, w)))| {
-                for &k in &pairs.col_entries[pairs.col_offsets[a] as usize..pairs.col_offsets[a + 1] as usize] {
-                    let k = k as usize;
-                    if pairs.flags[k] & FLAG_TOUCHING == 0 {
-                        continue;
-                    }
-                    let r = &pairs.results[k];
-                    // (Without a sector every image is 0: its array is not read.)
-                    match sector.as_ref() {
-                        Some(sec) if pairs.image[k] != 0 => {
-                            // The pair was evaluated with this particle's image rotated by
-                            // image Θ; bring its force and torque back into the particle's frame.
-                            let back = -(pairs.image[k] as i32);
-                            *force -= sec.rotate(r.force, back);
-                            *torque += sec.rotate(r.torque_j, back);
-                        }
-                        _ => {
-                            *force -= r.force;
-                            *torque += r.torque_j;
-                        }
-                    }
-                }
-                // The second half kick of the step, while the sums are in registers.
-                if let Some(h) = kick {
-                    let im = inv_mass[a];
-                    if im != 0.0 {
-                        *v += *force * (im * h);
-                        *w += *torque * (inv_inertia[a] * h);
-                    }
-                }
             });
+        }
+
+        // Phase 2: each range.
+        let cross = &*cross;
+        let wall_bounds: Vec<usize> = bounds.iter().map(|&a| a * stride).collect();
+        let parts: Vec<_> = split_rows(force, bounds)
+            .into_iter()
+            .zip(split_rows(torque, bounds))
+            .zip(split_rows(vel, bounds).into_iter().zip(split_rows(omega, bounds)))
+            .zip(
+                split_rows(&mut self.wall_springs, &wall_bounds)
+                    .into_iter()
+                    .zip(split_rows(&mut self.wall_out, &wall_bounds)),
+            )
+            .zip(split_rows(&mut self.wall_spin, &wall_bounds))
+            .zip(
+                split_rows(spring, &slot_bounds)
+                    .into_iter()
+                    .zip(split_rows(spin, &slot_bounds))
+                    .zip(split_rows(flags, &slot_bounds).into_iter().zip(split_rows(results, &slot_bounds))),
+            )
+            .enumerate()
+            .collect();
+        let audit: Vec<Vec<[f64; 2]>> = parts
+            .into_par_iter()
+            .map(
+                |(
+                    r,
+                    (
+                        ((((force, torque), (vel, omega)), (wsprings, wouts)), wspins),
+                        ((springs, spins), (flags, results)),
+                    ),
+                )| {
+                    let (s, e) = (bounds[r], bounds[r + 1]);
+                    for (l, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                        *f = mass[s + l] * gravity;
+                        *t = DVec3::ZERO;
+                    }
+                    for &(b, c) in &ranges.cross_in[ranges.in_bounds[r]..ranges.in_bounds[r + 1]] {
+                        let x = &cross[c as usize];
+                        if x.touching {
+                            let l = b as usize - s;
+                            add_partner_side(&geo, x.image, x.force, x.torque_j, &mut force[l], &mut torque[l]);
+                        }
+                    }
+                    let mut blk = BlockPairs {
+                        springs,
+                        spins,
+                        flags,
+                        results,
+                        force,
+                        torque,
+                        cross: &mut [],
+                        first_pair: slot_bounds[r],
+                        first: s,
+                    };
+                    let mut audits = Vec::with_capacity((e - s).div_ceil(OWNER_BLOCK));
+                    for b0 in (s..e).step_by(OWNER_BLOCK) {
+                        let b1 = (b0 + OWNER_BLOCK).min(e);
+                        let mut audit = BlockAudit::default();
+                        let state =
+                            StateView { any_prescribed, pos, vel: &*vel, omega: &*omega, base: s, radius, inv_mass };
+                        PENDING.with_borrow_mut(|pending| {
+                            pending.inp.len = 0;
+                            for a in b0..b1 {
+                                let cs = ranges.cross_start[a] as usize;
+                                for k in row[a] as usize..cs {
+                                    let pair = (a, jj[k] as usize, image[k], shift[k]);
+                                    let queued = pending.push_if_touching(
+                                        &law,
+                                        &geo,
+                                        &state,
+                                        pair,
+                                        k,
+                                        0,
+                                        &mut blk,
+                                        &mut audit.dropped,
+                                    );
+                                    if queued == Some(BATCH) {
+                                        pending.flush::<false>(&law, &geo, &state, dt, &mut blk, &mut audit);
+                                    }
+                                }
+                                let ce = row[a + 1] as usize;
+                                if cs < ce {
+                                    // The owner's cross pairs, at their place in its sum.
+                                    pending.flush::<false>(&law, &geo, &state, dt, &mut blk, &mut audit);
+                                    let first_ord = ranges.cross_ord[a] as usize;
+                                    for x in &cross[first_ord..first_ord + (ce - cs)] {
+                                        if x.touching {
+                                            blk.force[a - s] += x.force;
+                                            blk.torque[a - s] += x.torque_i;
+                                            audit.dissipated += x.dissipated;
+                                            audit.work += x.work;
+                                        } else {
+                                            audit.dropped += x.dropped;
+                                        }
+                                    }
+                                }
+                            }
+                            pending.flush::<false>(&law, &geo, &state, dt, &mut blk, &mut audit);
+                        });
+                        for (a, &im) in (b0..b1).zip(&inv_mass[b0..b1]) {
+                            let w = (a - s) * stride..(a - s + 1) * stride;
+                            let wspin = wspins.get_mut(w.clone()).unwrap_or_default();
+                            let (f, t) = (&mut blk.force[a - s], &mut blk.torque[a - s]);
+                            let w_audit = wall_contacts(
+                                &law,
+                                walls,
+                                &state,
+                                a,
+                                (&mut wsprings[w.clone()], wspin, &mut wouts[w]),
+                                f,
+                                t,
+                                dt,
+                            );
+                            if im != 0.0 {
+                                audit.dissipated += w_audit[0];
+                                audit.work += w_audit[1];
+                            }
+                        }
+                        // The second half kick of the step: the block's sums are complete.
+                        if let Some(h) = kick {
+                            for a in b0..b1 {
+                                let im = inv_mass[a];
+                                if im != 0.0 {
+                                    let l = a - s;
+                                    vel[l] += blk.force[l] * (im * h);
+                                    omega[l] += blk.torque[l] * (inv_inertia[a] * h);
+                                }
+                            }
+                        }
+                        audits.push([audit.dissipated + audit.dropped, audit.work]);
+                    }
+                    audits
+                },
+            )
+            .collect();
         if spring_dt > 0.0 {
-            let (d, w) = audit.iter().fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
+            let (d, w) = audit.iter().flatten().fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
             self.audit.dissipated += d;
             self.audit.work_walls += w;
         }
@@ -682,6 +765,7 @@ impl Simulation {
 }
 
 /// The particle state a force evaluation reads (while it writes forces and torques).
+/// Velocities and spins may be one range's slice only, holding slots from `base`.
 #[derive(Debug, Clone, Copy)]
 struct StateView<'a> {
     /// Some particle is glued or fixed (pairs may then take work from a prescribed partner).
@@ -689,9 +773,66 @@ struct StateView<'a> {
     pos: &'a [DVec3],
     vel: &'a [DVec3],
     omega: &'a [DVec3],
+    /// Slot of `vel[0]` and `omega[0]`.
+    base: usize,
     radius: &'a [f64],
-    mass: &'a [f64],
     inv_mass: &'a [f64],
+}
+
+impl StateView<'_> {
+    #[inline(always)]
+    fn vel(&self, i: usize) -> DVec3 {
+        self.vel[i - self.base]
+    }
+
+    #[inline(always)]
+    fn omega(&self, i: usize) -> DVec3 {
+        self.omega[i - self.base]
+    }
+}
+
+/// What a cross pair (owner and partner in different ranges) produced, kept from phase 1 for
+/// the sums of phase 2.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CrossResult {
+    pub touching: bool,
+    /// Image of the partner (its force and torque are rotated back by −image Θ).
+    pub image: i8,
+    /// Force on i [N]; torques on i and j [N m] (j's in i's frame).
+    pub force: DVec3,
+    pub torque_i: DVec3,
+    pub torque_j: DVec3,
+    /// Energy the contact dissipated and the work of a prescribed partner [J] (touching).
+    pub dissipated: f64,
+    pub work: f64,
+    /// Energy of the springs dropped as the contact opened [J] (not touching).
+    pub dropped: f64,
+}
+
+/// A block's energy audit [J], each part summed in slot order: dissipated by touching contacts
+/// and walls, work of walls and prescribed partners, springs dropped by opening contacts.
+#[derive(Debug, Clone, Copy, Default)]
+struct BlockAudit {
+    dissipated: f64,
+    work: f64,
+    dropped: f64,
+}
+
+/// Adds a pair's force and j's torque (both in i's frame) to the partner's sums `f`, `t`:
+/// the force with the opposite sign, both rotated back by −image Θ across a sector face.
+#[inline(always)]
+fn add_partner_side(frame: &PairFrame, image: i8, force: DVec3, torque_j: DVec3, f: &mut DVec3, t: &mut DVec3) {
+    match (image, &frame.sector) {
+        (0, _) | (_, None) => {
+            *f -= force;
+            *t += torque_j;
+        }
+        (m, Some(sec)) => {
+            let back = -(m as i32);
+            *f -= sec.rotate(force, back);
+            *t += sec.rotate(torque_j, back);
+        }
+    }
 }
 
 /// Splits `v` into the consecutive pieces `bounds[b]..bounds[b + 1]` (all empty when `v` is,
@@ -738,14 +879,14 @@ fn wall_contacts(
             Some(g) => {
                 let cp = p.pos[a] - g.lever_i * g.n;
                 let v_wall = wall.velocity_at(cp);
-                let v_ij = contact_velocity(&g, p.vel[a], v_wall, p.omega[a], DVec3::ZERO);
+                let v_ij = contact_velocity(&g, p.vel(a), v_wall, p.omega(a), DVec3::ZERO);
                 let (r, dissipated) = law.evaluate_with_energy(&g, v_ij, ws[w], dt);
                 audit[0] += dissipated;
                 audit[1] += (r.f_normal + r.f_tangential).dot(v_wall) * dt;
                 ws[w] = r.spring;
                 if law.has_spin_resistance() {
                     let fn_mag = r.f_normal.dot(g.n);
-                    let w_rel = p.omega[a] - wall.spin_at(cp);
+                    let w_rel = p.omega(a) - wall.spin_at(cp);
                     *t += law.spin_torque(&g, p.radius[a], w_rel, fn_mag, &mut wspin[w], dt);
                 }
                 wo[w] = WallOut { touching: true, sliding: r.sliding, force: r.f_normal + r.f_tangential };
@@ -798,17 +939,19 @@ impl PairFrame {
     }
 }
 
-/// The per-pair arrays of one block of owners (slots from `first_pair`) and the force and
-/// torque sums of its particles (slots from `first`).
+/// The per-pair arrays of one range's owners (slots from `first_pair`), the force and torque
+/// sums of its particles (slots from `first`; empty in phase 1) and the results of its cross
+/// pairs (phase 1 only).
 struct BlockPairs<'a> {
     /// Tangential springs (empty without friction and spin resistance).
     springs: &'a mut [DVec3],
     /// Rolling and torsion springs (empty without spin resistance).
     spins: &'a mut [SpinSprings],
     flags: &'a mut [u8],
-    results: &'a mut [PairForce],
+    results: &'a mut [DVec3],
     force: &'a mut [DVec3],
     torque: &'a mut [DVec3],
+    cross: &'a mut [CrossResult],
     first_pair: usize,
     first: usize,
 }
@@ -823,11 +966,13 @@ thread_local! {
 struct PendingPairs {
     inp: BatchIn,
     out: BatchOut,
-    /// Pair slot (relative to the block), owner i, partner j and j's image of each lane.
+    /// Pair slot (relative to the range), owner i, partner j, j's image and (phase 1) the cross
+    /// ordinal (relative to the range) of each lane.
     slot: [u32; BATCH],
     owner: [u32; BATCH],
     partner: [u32; BATCH],
     image: [i8; BATCH],
+    dest: [u32; BATCH],
 }
 
 impl Default for PendingPairs {
@@ -839,6 +984,7 @@ impl Default for PendingPairs {
             owner: [0; BATCH],
             partner: [0; BATCH],
             image: [0; BATCH],
+            dest: [0; BATCH],
         }
     }
 }
@@ -848,15 +994,16 @@ impl Default for PendingPairs {
 #[inline(always)]
 fn partner_motion(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> (DVec3, DVec3) {
     match (image, &frame.sector) {
-        (0, _) | (_, None) => (p.vel[j], p.omega[j]),
-        (k, Some(sec)) => (sec.rotate(p.vel[j], k as i32), sec.rotate(p.omega[j], k as i32)),
+        (0, _) | (_, None) => (p.vel(j), p.omega(j)),
+        (k, Some(sec)) => (sec.rotate(p.vel(j), k as i32), sec.rotate(p.omega(j), k as i32)),
     }
 }
 
 impl PendingPairs {
     /// Tests pair slot `k` = (i, j, image) for contact. A pair that does not touch has its
-    /// springs dropped (the energy they held counts as dissipated) and its flags set here; a
-    /// touching one is queued. Returns the number of queued pairs.
+    /// springs dropped (the energy they held is added to `dropped`) and its flags set here, and
+    /// gives `None`; a touching one is queued (with `dest`, its cross ordinal in phase 1) and
+    /// gives the number of queued pairs.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn push_if_touching(
@@ -866,9 +1013,10 @@ impl PendingPairs {
         p: &StateView<'_>,
         (i, j, image, shift): (usize, usize, i8, u8),
         k: usize,
+        dest: u32,
         blk: &mut BlockPairs<'_>,
-        audit: &mut [f64; 2],
-    ) -> usize {
+        dropped: &mut f64,
+    ) -> Option<usize> {
         let kl = k - blk.first_pair;
         let x_j = match (image, &frame.sector) {
             (0, _) | (_, None) => p.pos[j],
@@ -891,11 +1039,11 @@ impl PendingPairs {
                 *s = SpinSprings::default();
             }
             blk.flags[kl] = if dissipated != 0.0 { FLAG_OPENED } else { 0 };
-            audit[0] += dissipated;
-            return self.inp.len;
+            *dropped += dissipated;
+            return None;
         }
         let (v_j, w_j) = partner_motion(frame, p, j, image);
-        let (v_i, w_i) = (p.vel[i], p.omega[i]);
+        let (v_i, w_i) = (p.vel(i), p.omega(i));
         let spring = blk.springs.get(kl).copied().unwrap_or(DVec3::ZERO);
         let dv = v_i - v_j;
         let (n, b) = (self.inp.len, &mut self.inp);
@@ -907,21 +1055,23 @@ impl PendingPairs {
         (b.wjx[n], b.wjy[n], b.wjz[n]) = (w_j.x, w_j.y, w_j.z);
         (b.sx[n], b.sy[n], b.sz[n]) = (spring.x, spring.y, spring.z);
         (self.slot[n], self.owner[n], self.partner[n], self.image[n]) = (kl as u32, i as u32, j as u32, image);
+        self.dest[n] = dest;
         b.len += 1;
-        b.len
+        Some(b.len)
     }
 
-    /// Runs the law on the queued pairs and stores their results: springs, flags, the force
-    /// and j's torque in the slot, the force and i's torque summed into i; rolling and torsion
-    /// and the work of prescribed partners per pair.
-    fn flush(
+    /// Runs the law on the queued pairs and stores their results: springs, flags, the force on
+    /// i in the slot; then, with `CROSS` (phase 1), everything else in the pair's cross result;
+    /// without, the force and torques summed into both particles and the energy into `audit`.
+    /// Rolling and torsion and the work of prescribed partners are computed per pair.
+    fn flush<const CROSS: bool>(
         &mut self,
         law: &Law,
         frame: &PairFrame,
         p: &StateView<'_>,
         dt: f64,
         blk: &mut BlockPairs<'_>,
-        audit: &mut [f64; 2],
+        audit: &mut BlockAudit,
     ) {
         if self.inp.len == 0 {
             return;
@@ -943,7 +1093,7 @@ impl PendingPairs {
                 if let Some(s) = blk.spins.get_mut(kl) {
                     let a_red = reduced_radius(p.radius[i], p.radius[j]);
                     let fn_n = (o.fn_mag[l] * n).dot(n);
-                    let t = law.spin_torque(&g, a_red, p.omega[i] - w_j, fn_n, s, dt);
+                    let t = law.spin_torque(&g, a_red, p.omega(i) - w_j, fn_n, s, dt);
                     torque_i += t;
                     torque_j -= t;
                 }
@@ -952,11 +1102,26 @@ impl PendingPairs {
                 *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
             }
             blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
-            blk.results[kl] = PairForce { force: f, torque_j };
-            blk.force[i - blk.first] += f;
-            blk.torque[i - blk.first] += torque_i;
-            audit[0] += o.dissipated[l];
-            audit[1] += work;
+            blk.results[kl] = f;
+            if CROSS {
+                blk.cross[self.dest[l] as usize] = CrossResult {
+                    touching: true,
+                    image: self.image[l],
+                    force: f,
+                    torque_i,
+                    torque_j,
+                    dissipated: o.dissipated[l],
+                    work,
+                    dropped: 0.0,
+                };
+            } else {
+                let (il, jl) = (i - blk.first, j - blk.first);
+                blk.force[il] += f;
+                blk.torque[il] += torque_i;
+                add_partner_side(frame, self.image[l], f, torque_j, &mut blk.force[jl], &mut blk.torque[jl]);
+                audit.dissipated += o.dissipated[l];
+                audit.work += work;
+            }
         }
         self.inp.len = 0;
     }
@@ -978,7 +1143,7 @@ fn prescribed_work(
     if p.inv_mass[j] == 0.0 {
         f.dot(v_j + g.lever_j * w_j.cross(g.n)) * dt
     } else if p.inv_mass[i] == 0.0 {
-        -f.dot(p.vel[i] - g.lever_i * p.omega[i].cross(g.n)) * dt
+        -f.dot(p.vel(i) - g.lever_i * p.omega(i).cross(g.n)) * dt
     } else {
         0.0
     }

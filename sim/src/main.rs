@@ -376,6 +376,13 @@ fn bench(
     println!("contact evaluations per s  {:.4e}", contacts as f64 / stepping);
     println!("ns per contact (forces)    {:.1}", 1e9 * t.forces / contacts.max(1) as f64);
     println!("Verlet pairs               {} ({:.2} per particle)", sim.pairs.len(), sim.pairs.len() as f64 / n);
+    let ranges = &sim.pairs.ranges;
+    println!(
+        "force ranges               {} ({} cross pairs, {:.2} % of the list)",
+        ranges.bounds.len().saturating_sub(1),
+        ranges.cross_count(),
+        100.0 * ranges.cross_count() as f64 / sim.pairs.len().max(1) as f64
+    );
     println!(
         "list rebuilds              {} ({:.1} per 1000 steps)",
         sim.pairs.builds - builds0,

@@ -39,14 +39,18 @@ pub struct PairList {
     /// Results of the last force evaluation, one entry per pair slot, kept apart so that a pair
     /// that does not touch costs one byte (`flags`) per step: `FLAG_TOUCHING | FLAG_SLIDING`.
     pub flags: Vec<u8>,
-    /// What j gathers from a touching pair (i has already summed it): force and torque.
-    pub results: Vec<PairForce>,
+    /// Total contact force on i [N] of each touching pair in the last evaluation (for outputs;
+    /// the step itself sums forces as it evaluates them).
+    pub results: Vec<DVec3>,
     /// Pairs owned by particle p (as i): slots `row[p]..row[p + 1]`.
     pub row: Vec<u32>,
     /// CSR of the pairs where particle p is j: `col_entries[col_offsets[p]..col_offsets[p + 1]]`,
     /// in ascending i order.
     pub col_offsets: Vec<u32>,
     pub col_entries: Vec<u32>,
+    /// The split of the particles into consecutive ranges that the force evaluation works on in
+    /// parallel (set with the index at each build).
+    pub ranges: Ranges,
     /// Positions at the last build.
     ref_pos: Vec<DVec3>,
     /// Skin [m].
@@ -55,14 +59,102 @@ pub struct PairList {
     pub builds: u64,
 }
 
-/// A touching pair's force and j's torque from the last evaluation, in i's frame (rotate by
-/// −image Θ for j's).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct PairForce {
-    /// Total contact force on i [N].
-    pub force: DVec3,
-    /// Torque on j [N m].
-    pub torque_j: DVec3,
+/// Particles per block of owners in the force evaluation: ranges start at multiples of it, and
+/// the walls, the second half kick and the energy audit go block by block.
+pub const OWNER_BLOCK: usize = 256;
+
+/// Consecutive ranges of particle slots for the force evaluation, one per worker, and the pairs
+/// that cross from one range into a later one ("cross pairs": i in range r, j in a later range).
+///
+/// Within a range, each pair adds its force to both particles as it is evaluated. A particle's
+/// sum then runs: gravity, the pairs where it is j in ascending i, the pairs it owns in ascending
+/// j, its walls, whatever the split: cross pairs are evaluated first (their results kept here),
+/// and a range starts each particle's sum with the cross pairs where it is j (all with i below
+/// the range, so first in ascending i), while an owner takes its cross pairs at their place in
+/// its row (its last partners, as rows ascend in j). So the forces are the same bits for any
+/// split, and the split can follow the thread count.
+#[derive(Debug, Clone, Default)]
+pub struct Ranges {
+    /// Range r holds particle slots `bounds[r]..bounds[r + 1]`.
+    pub bounds: Vec<usize>,
+    /// Per particle: the first slot of its row whose partner lies in a later range
+    /// (`row[p + 1]` when none); the cross pairs are the end of the row.
+    pub cross_start: Vec<u32>,
+    /// Per particle: the ordinal of its first cross pair (cross pairs numbered in slot order).
+    pub cross_ord: Vec<u32>,
+    /// Range r's owners have the cross ordinals `ord_bounds[r]..ord_bounds[r + 1]`.
+    pub ord_bounds: Vec<usize>,
+    /// Cross pairs by partner, (j, ordinal), ascending j and for each j ascending i; those with
+    /// j in range r are `cross_in[in_bounds[r]..in_bounds[r + 1]]`.
+    pub cross_in: Vec<(u32, u32)>,
+    pub in_bounds: Vec<usize>,
+}
+
+impl Ranges {
+    /// Number of cross pairs.
+    pub fn cross_count(&self) -> usize {
+        self.ord_bounds.last().copied().unwrap_or(0)
+    }
+
+    /// Bytes held (capacities).
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        (self.bounds.capacity() + self.ord_bounds.capacity() + self.in_bounds.capacity()) * size_of::<usize>()
+            + (self.cross_start.capacity() + self.cross_ord.capacity()) * 4
+            + self.cross_in.capacity() * 8
+    }
+
+    /// Splits `n` particles with pair rows `row` into `parts` ranges of about equal pair counts
+    /// (starting at multiples of `OWNER_BLOCK`) and indexes their cross pairs; `j` are the
+    /// partners by slot, `col_offsets` / `col_entries` the pairs by partner, `i` the owners.
+    pub fn split(parts: usize, row: &[u32], i: &[u32], j: &[u32], col: (&[u32], &[u32])) -> Self {
+        let n = row.len() - 1;
+        let total = row[n] as usize;
+        let blocks = n.div_ceil(OWNER_BLOCK);
+        let mut bounds = vec![0];
+        for r in 1..parts.max(1) {
+            let target = total * r / parts;
+            let b = (0..blocks).find(|&b| row[b * OWNER_BLOCK] as usize >= target).unwrap_or(blocks);
+            let cut = (b * OWNER_BLOCK).min(n);
+            if cut > *bounds.last().expect("bounds start with 0") && cut < n {
+                bounds.push(cut);
+            }
+        }
+        bounds.push(n);
+        let mut cross_start = vec![0u32; n];
+        let mut cross_ord = vec![0u32; n];
+        let mut ord_bounds = vec![0];
+        let mut count = 0u32;
+        for w in bounds.windows(2) {
+            let end = w[1] as u32;
+            for a in w[0]..w[1] {
+                let (lo, hi) = (row[a] as usize, row[a + 1] as usize);
+                let first = lo + j[lo..hi].partition_point(|&b| b < end);
+                cross_start[a] = first as u32;
+                cross_ord[a] = count;
+                count += (hi - first) as u32;
+            }
+            ord_bounds.push(count as usize);
+        }
+        let (col_offsets, col_entries) = col;
+        let mut cross_in = Vec::new();
+        let mut in_bounds = vec![0];
+        for w in bounds.windows(2) {
+            let start = w[0] as u32;
+            for b in w[0]..w[1] {
+                for &k in &col_entries[col_offsets[b] as usize..col_offsets[b + 1] as usize] {
+                    let a = i[k as usize];
+                    if a >= start {
+                        break; // ascending i: the rest are in this range
+                    }
+                    let ord = cross_ord[a as usize] + (k - cross_start[a as usize]);
+                    cross_in.push((b as u32, ord));
+                }
+            }
+            in_bounds.push(cross_in.len());
+        }
+        Self { bounds, cross_start, cross_ord, ord_bounds, cross_in, in_bounds }
+    }
 }
 
 /// `shift_code` of a pair without a periodic shift.
@@ -171,7 +263,7 @@ impl PairList {
         let r = pbc.min_image(particles.pos[i] - x_j);
         let d = r.length();
         let n = r / d;
-        let force = self.results[k].force;
+        let force = self.results[k];
         let f_normal = force.dot(n) * n;
         PairOut {
             touching: true,
@@ -194,8 +286,9 @@ impl PairList {
             + (self.spring.capacity() + self.ref_pos.capacity()) * size_of::<DVec3>()
             + self.spin.capacity() * size_of::<SpinSprings>()
             + self.flags.capacity()
-            + self.results.capacity() * size_of::<PairForce>()
+            + self.results.capacity() * size_of::<DVec3>()
             + (self.row.capacity() + self.col_offsets.capacity() + self.col_entries.capacity()) * 4
+            + self.ranges.memory_bytes()
     }
 
     pub fn is_empty(&self) -> bool {
@@ -341,7 +434,7 @@ impl PairList {
         self.spin = new_spin;
         let m = self.i.len();
         self.flags = vec![0; m];
-        self.results = vec![PairForce::default(); m];
+        self.results = vec![DVec3::ZERO; m];
         self.build_index(n);
         self.ref_pos.clone_from(&particles.pos);
         self.builds += 1;
@@ -472,6 +565,7 @@ impl PairList {
         self.row.clear();
         self.col_offsets.clear();
         self.col_entries.clear();
+        self.ranges = Ranges::default();
     }
 
     /// Row ranges (pairs as i: the list is sorted by i) and the column CSR (pairs as j, in
@@ -494,34 +588,36 @@ impl PairList {
             col_entries[fill[b] as usize] = k as u32;
             fill[b] += 1;
         }
+        self.ranges = Ranges::split(rayon::current_num_threads(), &row, &self.i, &self.j, (&col_offsets, &col_entries));
         self.row = row;
         self.col_offsets = col_offsets;
         self.col_entries = col_entries;
     }
 }
 
-/// A spatially coherent order of `pos`: the slots sorted by the Morton (Z-order) code of a cubic
-/// grid of edge `cell` [m] over their bounding box, ties in slot order. Returned as
-/// `order[new slot] = old slot`. Partners of a particle then sit at nearby slots, so the pair
-/// loop and the per-particle gather read memory that is already in cache.
+/// A spatially coherent order of `pos`: the slots sorted by the cell of a cubic grid of edge
+/// `cell` [m] over their bounding box, cells in row order (as LAMMPS `atom_modify sort`): the
+/// longest axis of the box varies slowest, the shortest fastest, ties in slot order. Returned
+/// as `order[new slot] = old slot`. With `cell` the interaction range, a particle's partners of
+/// higher slot then lie in its own and the next rows and layers of cells: a window of slots
+/// that moves steadily along as the pair loop advances, which is what the caches and the
+/// hardware prefetchers serve best (measured against a Morton order, whose partners spread
+/// over far slots at the edges of its octants: 6 % more particle-steps/s on 1 thread, 13 % on 2,
+/// see results/direct-scatter-ab.md).
 pub fn spatial_order(pos: &[DVec3], cell: f64) -> Vec<u32> {
     let lo = pos.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
+    let hi = pos.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
+    // Axes from the slowest (longest extent) to the fastest; ties keep z, y, x.
+    let mut axes = [2usize, 1, 0];
+    axes.sort_by(|&a, &b| (hi[b] - lo[b]).total_cmp(&(hi[a] - lo[a])));
     // 21 bits per axis: 2^21 cells of edge `cell` cover any sensible domain; beyond, clamp.
     const MAX: f64 = ((1u64 << 21) - 1) as f64;
-    let spread = |v: u64| {
-        let mut x = v & 0x1f_ffff;
-        x = (x | x << 32) & 0x1f_0000_0000_ffff;
-        x = (x | x << 16) & 0x1f_0000_ff00_00ff;
-        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
-        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
-        (x | x << 2) & 0x1249_2492_4924_9249
-    };
     let mut keyed: Vec<(u64, u32)> = pos
         .iter()
         .enumerate()
         .map(|(k, p)| {
             let c = ((*p - lo) / cell).floor().clamp(DVec3::ZERO, DVec3::splat(MAX));
-            (spread(c.x as u64) | spread(c.y as u64) << 1 | spread(c.z as u64) << 2, k as u32)
+            ((c[axes[0]] as u64) << 42 | (c[axes[1]] as u64) << 21 | c[axes[2]] as u64, k as u32)
         })
         .collect();
     keyed.sort_unstable();
@@ -755,7 +851,7 @@ mod tests {
         assert_eq!(seen, 2 * list.len());
     }
 
-    /// The Morton order is a permutation that puts partners at nearby slots: the mean slot
+    /// The spatial order is a permutation that puts partners at nearby slots: the mean slot
     /// distance of the listed pairs drops well below that of a random order.
     #[test]
     fn spatial_order_is_a_permutation_that_brings_partners_together() {

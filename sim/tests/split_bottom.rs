@@ -180,3 +180,65 @@ fn no_springs_are_written_while_frictionless() {
     assert!(shear.iter().all(|c| c.spring_m.len() == 3 * c.particle_i.len()));
     assert!(shear.last().unwrap().spring_m.iter().any(|&x| x != 0.0));
 }
+
+/// Issue 7: the step gives the same bits for any thread count on the split-bottom cell, with
+/// its sector faces, glued particles on the rotating bottom, friction and contacts across the
+/// ranges the force evaluation splits the particles into (one per worker, so 1 to 4 threads
+/// are 1 to 4 different splits, whose cross pairs are evaluated apart and summed in place).
+#[test]
+fn split_bottom_step_is_bit_identical_for_any_thread_count() {
+    use shearcell_sim::rng::Rng;
+    let text = TINY.replace("particles = 300", "particles = 1200");
+    let spec = parse_scene(&text, "tiny.toml", Path::new(".")).unwrap();
+    let sb = spec.split_bottom.clone().unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut sim = scene::build(&spec).unwrap().sim;
+            // Pack the lattice fast: strong gravity and random velocities, then shear it.
+            sim.gravity *= 200.0;
+            let mut rng = Rng::seed_from(11);
+            for i in 0..sim.particles.len() {
+                if sim.particles.kind[i] == Kind::Free {
+                    let v = glam::DVec3::new(rng.normal(), rng.normal(), rng.normal());
+                    sim.particles.vel[i] = 0.3 * v;
+                }
+            }
+            sim.set_friction(0.5);
+            split_bottom::set_rotation(&mut sim.walls, 40.0 * sb.omega());
+            sim.sync_glued();
+            let (mut cross, mut glued_contacts) = (0, 0);
+            for _ in 0..400 {
+                sim.step();
+                cross = cross.max(sim.pairs.ranges.cross_count());
+                glued_contacts = glued_contacts.max(
+                    (0..sim.pairs.len())
+                        .filter(|&k| sim.pairs.touching(k) && sim.particles.kind[sim.pairs.i[k] as usize] != Kind::Free)
+                        .count(),
+                );
+            }
+            let touching = (0..sim.pairs.len()).filter(|&k| sim.pairs.touching(k)).count();
+            let images = (0..sim.pairs.len()).filter(|&k| sim.pairs.touching(k) && sim.pairs.image[k] != 0).count();
+            let bits: Vec<u64> = (0..sim.particles.len())
+                .flat_map(|i| {
+                    let p = &sim.particles;
+                    [p.pos[i], p.vel[i], p.omega[i], p.force[i], p.torque[i]]
+                        .into_iter()
+                        .flat_map(|v| v.to_array().map(f64::to_bits))
+                        .collect::<Vec<_>>()
+                })
+                .chain([sim.audit.dissipated.to_bits(), sim.audit.work_walls.to_bits()])
+                .collect();
+            (bits, cross, touching, images, glued_contacts)
+        })
+    };
+    let (one, cross1, touching, images, glued) = run(1);
+    assert_eq!(cross1, 0, "one range has no cross pairs");
+    assert!(touching > 300 && images > 0 && glued > 0, "touching {touching}, across faces {images}, glued {glued}");
+    for threads in [2, 3, 4] {
+        let (bits, cross, ..) = run(threads);
+        assert!(cross > 0, "{threads} threads: the split must have cross pairs for this test to mean anything");
+        assert!(bits == one, "{threads} threads differ from one");
+    }
+    assert!(run(1).0 == one, "repeated runs differ");
+}
