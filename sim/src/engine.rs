@@ -461,6 +461,7 @@ impl Simulation {
         let any_prescribed = inv_mass.contains(&0.0);
         let PairList { row, j: jj, image, shift, spring, spin, flags, results, ranges, .. } = &mut self.pairs;
         let (row, jj, image, shift, ranges) = (&*row, &*jj, &*image, &*shift, &*ranges);
+        let list = ListView { j: jj, image, shift };
         let bounds = &ranges.bounds;
         let slot_bounds: Vec<usize> = bounds.iter().map(|&a| row[a] as usize).collect();
         let cross = &mut self.cross;
@@ -498,11 +499,13 @@ impl Simulation {
                         for k in cs..row[a + 1] as usize {
                             let c = first_ord + (k - cs);
                             let mut dropped = 0.0;
-                            let pair = (a, jj[k] as usize, image[k], shift[k]);
-                            match pending.push_if_touching(
+                            let owner = Owner::of(&state, a);
+                            let pair = (jj[k] as usize, image[k], shift[k]);
+                            match pending.push_if_touching::<SEP_GENERAL>(
                                 &law,
                                 &geo,
                                 &state,
+                                &owner,
                                 pair,
                                 k,
                                 c as u32,
@@ -584,21 +587,18 @@ impl Simulation {
                             pending.inp.len = 0;
                             for a in b0..b1 {
                                 let cs = ranges.cross_start[a] as usize;
-                                for k in row[a] as usize..cs {
-                                    let pair = (a, jj[k] as usize, image[k], shift[k]);
-                                    let queued = pending.push_if_touching(
-                                        &law,
-                                        &geo,
-                                        &state,
-                                        pair,
-                                        k,
-                                        0,
-                                        &mut blk,
-                                        &mut audit.dropped,
-                                    );
-                                    if queued == Some(BATCH) {
-                                        pending.flush::<false>(&law, &geo, &state, dt, &mut blk, &mut audit);
-                                    }
+                                let local = row[a] as usize..cs;
+                                let owner = Owner::of(&state, a);
+                                match (geo.sector.is_some(), geo.separation) {
+                                    (false, Separation::Shifted) => pending.owner_pairs::<SEP_SHIFTED>(
+                                        &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
+                                    ),
+                                    (false, _) => pending.owner_pairs::<SEP_PLAIN>(
+                                        &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
+                                    ),
+                                    _ => pending.owner_pairs::<SEP_GENERAL>(
+                                        &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
+                                    ),
                                 }
                                 let ce = row[a + 1] as usize;
                                 if cs < ce {
@@ -789,6 +789,38 @@ impl StateView<'_> {
     fn omega(&self, i: usize) -> DVec3 {
         self.omega[i - self.base]
     }
+}
+
+/// `push_if_touching` modes: any frame; no sector and no periodic axis; no sector, a periodic
+/// box (the pair's stored shift).
+const SEP_GENERAL: u8 = 0;
+const SEP_PLAIN: u8 = 1;
+const SEP_SHIFTED: u8 = 2;
+
+/// The owner of the pairs being tested, read once for its whole row.
+#[derive(Debug, Clone, Copy)]
+struct Owner {
+    i: usize,
+    x: DVec3,
+    /// Radius [m].
+    a: f64,
+    v: DVec3,
+    w: DVec3,
+}
+
+impl Owner {
+    #[inline(always)]
+    fn of(p: &StateView<'_>, i: usize) -> Self {
+        Self { i, x: p.pos[i], a: p.radius[i], v: p.vel(i), w: p.omega(i) }
+    }
+}
+
+/// The pair list's slot arrays as the pair loop reads them.
+#[derive(Debug, Clone, Copy)]
+struct ListView<'a> {
+    j: &'a [u32],
+    image: &'a [i8],
+    shift: &'a [u8],
 }
 
 /// What a cross pair (owner and partner in different ranges) produced, kept from phase 1 for
@@ -1000,31 +1032,77 @@ fn partner_motion(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> 
 }
 
 impl PendingPairs {
-    /// Tests pair slot `k` = (i, j, image) for contact. A pair that does not touch has its
-    /// springs dropped (the energy they held is added to `dropped`) and its flags set here, and
-    /// gives `None`; a touching one is queued (with `dest`, its cross ordinal in phase 1) and
-    /// gives the number of queued pairs.
+    /// Tests and queues the local pairs `slots` of `owner` (phase 2), flushing the queue when
+    /// it fills; `SEP` is the frame's separation mode, fixed per evaluation.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn push_if_touching(
+    fn owner_pairs<const SEP: u8>(
         &mut self,
         law: &Law,
         frame: &PairFrame,
         p: &StateView<'_>,
-        (i, j, image, shift): (usize, usize, i8, u8),
+        dt: f64,
+        owner: &Owner,
+        slots: std::ops::Range<usize>,
+        list: &ListView<'_>,
+        blk: &mut BlockPairs<'_>,
+        audit: &mut BlockAudit,
+    ) {
+        let first = slots.start;
+        let (jj, shift) = (&list.j[slots.clone()], &list.shift[slots.clone()]);
+        for (l, (&j, &sh)) in jj.iter().zip(shift).enumerate() {
+            let k = first + l;
+            let image = if SEP == SEP_GENERAL { list.image[k] } else { 0 };
+            let queued = self.push_if_touching::<SEP>(
+                law,
+                frame,
+                p,
+                owner,
+                (j as usize, image, sh),
+                k,
+                0,
+                blk,
+                &mut audit.dropped,
+            );
+            if queued == Some(BATCH) {
+                self.flush::<false>(law, frame, p, dt, blk, audit);
+            }
+        }
+    }
+
+    /// Tests pair slot `k` = (owner i, j, image) for contact. A pair that does not touch has
+    /// its springs dropped (the energy they held is added to `dropped`) and its flags set here,
+    /// and gives `None`; a touching one is queued (with `dest`, its cross ordinal in phase 1)
+    /// and gives the number of queued pairs. `SEP`: `SEP_PLAIN` and `SEP_SHIFTED` are frames
+    /// without a sector (the separation is the plain difference, plus the stored shift);
+    /// `SEP_GENERAL` handles every frame.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn push_if_touching<const SEP: u8>(
+        &mut self,
+        law: &Law,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        owner: &Owner,
+        (j, image, shift): (usize, i8, u8),
         k: usize,
         dest: u32,
         blk: &mut BlockPairs<'_>,
         dropped: &mut f64,
     ) -> Option<usize> {
         let kl = k - blk.first_pair;
-        let x_j = match (image, &frame.sector) {
-            (0, _) | (_, None) => p.pos[j],
-            (m, Some(sec)) => sec.rotate(p.pos[j], m as i32),
+        let i = owner.i;
+        let x_j = match (SEP, image, &frame.sector) {
+            (SEP_GENERAL, m, Some(sec)) if m != 0 => sec.rotate(p.pos[j], m as i32),
+            _ => p.pos[j],
         };
-        let r = frame.separation(p.pos[i], x_j, shift);
+        let r = match SEP {
+            SEP_PLAIN => owner.x - x_j,
+            SEP_SHIFTED => (owner.x - x_j) + frame.shifts[shift as usize],
+            _ => frame.separation(owner.x, x_j, shift),
+        };
         let d2 = r.length_squared();
-        let (a_i, a_j) = (p.radius[i], p.radius[j]);
+        let (a_i, a_j) = (owner.a, p.radius[j]);
         let sum = a_i + a_j;
         if d2 >= sum * sum {
             let dissipated = match blk.springs.get_mut(kl) {
@@ -1042,8 +1120,8 @@ impl PendingPairs {
             *dropped += dissipated;
             return None;
         }
-        let (v_j, w_j) = partner_motion(frame, p, j, image);
-        let (v_i, w_i) = (p.vel(i), p.omega(i));
+        let (v_j, w_j) = if SEP == SEP_GENERAL { partner_motion(frame, p, j, image) } else { (p.vel(j), p.omega(j)) };
+        let (v_i, w_i) = (owner.v, owner.w);
         let spring = blk.springs.get(kl).copied().unwrap_or(DVec3::ZERO);
         let dv = v_i - v_j;
         let (n, b) = (self.inp.len, &mut self.inp);
