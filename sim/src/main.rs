@@ -340,6 +340,9 @@ fn bench(
     let mut sim = scene::build(&spec)?.sim;
     if let Some(p) = &parent {
         snapshot::restore(&mut sim, &p.checkpoint).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
+        // A run sorts its particles every `SORT_EVERY_STEPS`; a log written by another version
+        // may hold another order, so the timed steps start from this version's.
+        sim.sort_spatially();
     }
     if spec.split_bottom.is_some() && parent.is_none() {
         eprintln!(
