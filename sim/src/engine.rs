@@ -493,7 +493,8 @@ impl Simulation {
                 let mut unused = BlockAudit::default();
                 PENDING.with_borrow_mut(|pending| {
                     pending.inp.len = 0;
-                    for a in bounds[r]..bounds[r + 1] {
+                    for &a in &ranges.cross_owners[ranges.owner_bounds[r]..ranges.owner_bounds[r + 1]] {
+                        let a = a as usize;
                         let cs = ranges.cross_start[a] as usize;
                         let first_ord = ranges.cross_ord[a] as usize - ranges.ord_bounds[r];
                         for k in cs..row[a + 1] as usize {

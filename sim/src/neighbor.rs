@@ -88,6 +88,10 @@ pub struct Ranges {
     /// j in range r are `cross_in[in_bounds[r]..in_bounds[r + 1]]`.
     pub cross_in: Vec<(u32, u32)>,
     pub in_bounds: Vec<usize>,
+    /// The particles that own cross pairs, ascending; range r's are
+    /// `cross_owners[owner_bounds[r]..owner_bounds[r + 1]]`.
+    pub cross_owners: Vec<u32>,
+    pub owner_bounds: Vec<usize>,
 }
 
 impl Ranges {
@@ -100,7 +104,8 @@ impl Ranges {
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         (self.bounds.capacity() + self.ord_bounds.capacity() + self.in_bounds.capacity()) * size_of::<usize>()
-            + (self.cross_start.capacity() + self.cross_ord.capacity()) * 4
+            + (self.cross_start.capacity() + self.cross_ord.capacity() + self.cross_owners.capacity()) * 4
+            + self.owner_bounds.capacity() * size_of::<usize>()
             + self.cross_in.capacity() * 8
     }
 
@@ -124,6 +129,7 @@ impl Ranges {
         let mut cross_start = vec![0u32; n];
         let mut cross_ord = vec![0u32; n];
         let mut ord_bounds = vec![0];
+        let (mut cross_owners, mut owner_bounds) = (Vec::new(), vec![0]);
         let mut count = 0u32;
         for w in bounds.windows(2) {
             let end = w[1] as u32;
@@ -133,8 +139,12 @@ impl Ranges {
                 cross_start[a] = first as u32;
                 cross_ord[a] = count;
                 count += (hi - first) as u32;
+                if first < hi {
+                    cross_owners.push(a as u32);
+                }
             }
             ord_bounds.push(count as usize);
+            owner_bounds.push(cross_owners.len());
         }
         let (col_offsets, col_entries) = col;
         let mut cross_in = Vec::new();
@@ -153,7 +163,7 @@ impl Ranges {
             }
             in_bounds.push(cross_in.len());
         }
-        Self { bounds, cross_start, cross_ord, ord_bounds, cross_in, in_bounds }
+        Self { bounds, cross_start, cross_ord, ord_bounds, cross_in, in_bounds, cross_owners, owner_bounds }
     }
 }
 
@@ -411,19 +421,45 @@ impl PairList {
         let carry_spring = self.springs_enabled && self.spring.len() == self.i.len();
         let mut new_spin = vec![SpinSprings::default(); if self.spin_enabled { new_i.len() } else { 0 }];
         let carry_spin = self.spin_enabled && self.spin.len() == self.i.len();
-        let mut k_old = 0;
-        for k in 0..new_i.len() {
-            let key = (new_i[k], new_j[k]);
-            while k_old < self.i.len() && (self.i[k_old], self.j[k_old]) < key {
-                k_old += 1;
+        if carry_spring || carry_spin {
+            // Each new slot takes the springs of the first old slot with the same (i, j), found
+            // by a merge in parallel chunks (each chunk starts its pointer by bisection: the
+            // same slot the sequential merge would reach).
+            let (old_i, old_j) = (&self.i, &self.j);
+            let key = |k: usize| (old_i[k], old_j[k]);
+            const CHUNK: usize = 8192;
+            let mut from = vec![u32::MAX; new_i.len()];
+            from.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+                let first = c * CHUNK;
+                let start = (new_i[first], new_j[first]);
+                let (mut k_old, mut hi) = (0, old_i.len());
+                while k_old < hi {
+                    let mid = (k_old + hi) / 2;
+                    if key(mid) < start { k_old = mid + 1 } else { hi = mid }
+                }
+                for (l, slot) in out.iter_mut().enumerate() {
+                    let new_key = (new_i[first + l], new_j[first + l]);
+                    while k_old < old_i.len() && key(k_old) < new_key {
+                        k_old += 1;
+                    }
+                    if k_old < old_i.len() && key(k_old) == new_key {
+                        *slot = k_old as u32;
+                    }
+                }
+            });
+            if carry_spring {
+                new_spring.par_iter_mut().zip(&from).for_each(|(s, &k)| {
+                    if k != u32::MAX {
+                        *s = self.spring[k as usize];
+                    }
+                });
             }
-            if k_old < self.i.len() && (self.i[k_old], self.j[k_old]) == key {
-                if carry_spring {
-                    new_spring[k] = self.spring[k_old];
-                }
-                if carry_spin {
-                    new_spin[k] = self.spin[k_old];
-                }
+            if carry_spin {
+                new_spin.par_iter_mut().zip(&from).for_each(|(s, &k)| {
+                    if k != u32::MAX {
+                        *s = self.spin[k as usize];
+                    }
+                });
             }
         }
         self.i = new_i;
@@ -765,6 +801,55 @@ mod tests {
             p.push(k as u32, pos, DVec3::ZERO, DVec3::ZERO, rng.uniform_in(0.02, 0.1), 1.0, Kind::Free);
         }
         p
+    }
+
+    /// The springs survive a rebuild on exactly the pairs listed before and after (the merge
+    /// runs in parallel chunks of 8192 new slots, each starting by bisection): checked against a
+    /// map of the old springs, over several chunks, with pairs appearing and disappearing, and
+    /// the same for any thread count.
+    #[test]
+    fn rebuild_carries_springs_of_surviving_pairs_across_merge_chunks() {
+        use std::collections::HashMap;
+        let mut particles = random_particles(6000, 1.0, 9);
+        let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [true; 3]);
+        let mut list = PairList::with_springs(0.01, true, true);
+        list.rebuild(&particles, &pbc, None);
+        assert!(list.len() > 3 * 8192, "{} pairs: need several chunks", list.len());
+        let mut rng = Rng::seed_from(3);
+        for k in 0..list.len() {
+            list.spring[k] = DVec3::new(rng.normal(), rng.normal(), k as f64);
+            list.spin[k].torsion = DVec3::splat(k as f64);
+        }
+        let old: HashMap<(u32, u32), (DVec3, DVec3)> =
+            (0..list.len()).map(|k| ((list.i[k], list.j[k]), (list.spring[k], list.spin[k].torsion))).collect();
+        for p in particles.pos.iter_mut() {
+            *p = pbc.wrap(*p + DVec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.01);
+        }
+        let rebuilt = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut l = list.clone();
+            pool.install(|| l.rebuild(&particles, &pbc, None));
+            l
+        };
+        let new = rebuilt(1);
+        let (mut kept, mut fresh) = (0, 0);
+        for k in 0..new.len() {
+            match old.get(&(new.i[k], new.j[k])) {
+                Some(&(s, t)) => {
+                    assert_eq!((new.spring[k], new.spin[k].torsion), (s, t), "slot {k}");
+                    kept += 1;
+                }
+                None => {
+                    assert_eq!((new.spring[k], new.spin[k].torsion), (DVec3::ZERO, DVec3::ZERO), "slot {k}");
+                    fresh += 1;
+                }
+            }
+        }
+        assert!(kept > 1000 && fresh > 100 && new.len() < old.len() + fresh, "kept {kept}, fresh {fresh}");
+        for threads in [2, 3] {
+            let other = rebuilt(threads);
+            assert!(other.spring == new.spring && other.i == new.i && other.j == new.j, "{threads} threads");
+        }
     }
 
     /// Regression: one particle far away must not make the grid (and its memory) explode; the
