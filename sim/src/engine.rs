@@ -439,8 +439,8 @@ impl Simulation {
     /// v += F/m h, ω += τ/I h (the end of a step).
     ///
     /// The particles are split into consecutive ranges, one per worker (`neighbor::Ranges`).
-    /// Phase 1: the pairs that cross from a range into a later one are evaluated and their
-    /// results kept. Phase 2, each range in parallel: every particle's sum starts from gravity
+    /// Phase 1: the pairs that cross from a range into a later one are evaluated (in chunks of
+    /// their owners spread over all workers) and their results kept. Phase 2, each range in parallel: every particle's sum starts from gravity
     /// and the cross pairs where it is j; then the owners of the range, in blocks of
     /// `OWNER_BLOCK`, evaluate their pairs in slot order (touching ones through the batched law),
     /// each pair's force going to both particles at once, a cross pair's results taken at its
@@ -471,14 +471,15 @@ impl Simulation {
         // Phase 1: the cross pairs.
         if ranges.cross_count() > 0 {
             let state = StateView { any_prescribed, pos, vel, omega, base: 0, radius, inv_mass };
-            let parts: Vec<_> = split_rows(spring, &slot_bounds)
+            let slots = &ranges.chunk_slots;
+            let parts: Vec<_> = split_rows(spring, slots)
                 .into_iter()
-                .zip(split_rows(spin, &slot_bounds))
-                .zip(split_rows(flags, &slot_bounds).into_iter().zip(split_rows(results, &slot_bounds)))
-                .zip(split_rows(cross, &ranges.ord_bounds))
+                .zip(split_rows(spin, slots))
+                .zip(split_rows(flags, slots).into_iter().zip(split_rows(results, slots)))
+                .zip(split_rows(cross, &ranges.chunk_ords))
                 .enumerate()
                 .collect();
-            parts.into_par_iter().for_each(|(r, (((springs, spins), (flags, results)), cross))| {
+            parts.into_par_iter().for_each(|(chunk, (((springs, spins), (flags, results)), cross))| {
                 let mut blk = BlockPairs {
                     springs,
                     spins,
@@ -487,16 +488,16 @@ impl Simulation {
                     force: &mut [],
                     torque: &mut [],
                     cross,
-                    first_pair: slot_bounds[r],
-                    first: bounds[r],
+                    first_pair: slots[chunk],
+                    first: 0,
                 };
                 let mut unused = BlockAudit::default();
                 PENDING.with_borrow_mut(|pending| {
                     pending.inp.len = 0;
-                    for &a in &ranges.cross_owners[ranges.owner_bounds[r]..ranges.owner_bounds[r + 1]] {
+                    for &a in &ranges.cross_owners[ranges.chunks[chunk]..ranges.chunks[chunk + 1]] {
                         let a = a as usize;
                         let cs = ranges.cross_start[a] as usize;
-                        let first_ord = ranges.cross_ord[a] as usize - ranges.ord_bounds[r];
+                        let first_ord = ranges.cross_ord[a] as usize - ranges.chunk_ords[chunk];
                         for k in cs..row[a + 1] as usize {
                             let c = first_ord + (k - cs);
                             let mut dropped = 0.0;

@@ -88,10 +88,15 @@ pub struct Ranges {
     /// j in range r are `cross_in[in_bounds[r]..in_bounds[r + 1]]`.
     pub cross_in: Vec<(u32, u32)>,
     pub in_bounds: Vec<usize>,
-    /// The particles that own cross pairs, ascending; range r's are
-    /// `cross_owners[owner_bounds[r]..owner_bounds[r + 1]]`.
+    /// The particles that own cross pairs, ascending.
     pub cross_owners: Vec<u32>,
-    pub owner_bounds: Vec<usize>,
+    /// Phase 1 (the cross pairs) goes in chunks of consecutive cross owners, several per
+    /// worker whatever range they lie in: chunk c holds `cross_owners[chunks[c]..chunks[c + 1]]`,
+    /// whose pair slots lie in `chunk_slots[c]..chunk_slots[c + 1]` and cross ordinals in
+    /// `chunk_ords[c]..chunk_ords[c + 1]` (the pieces tile the list).
+    pub chunks: Vec<usize>,
+    pub chunk_slots: Vec<usize>,
+    pub chunk_ords: Vec<usize>,
 }
 
 impl Ranges {
@@ -105,7 +110,7 @@ impl Ranges {
         use std::mem::size_of;
         (self.bounds.capacity() + self.ord_bounds.capacity() + self.in_bounds.capacity()) * size_of::<usize>()
             + (self.cross_start.capacity() + self.cross_ord.capacity() + self.cross_owners.capacity()) * 4
-            + self.owner_bounds.capacity() * size_of::<usize>()
+            + (self.chunks.capacity() + self.chunk_slots.capacity() + self.chunk_ords.capacity()) * size_of::<usize>()
             + self.cross_in.capacity() * 8
     }
 
@@ -129,7 +134,7 @@ impl Ranges {
         let mut cross_start = vec![0u32; n];
         let mut cross_ord = vec![0u32; n];
         let mut ord_bounds = vec![0];
-        let (mut cross_owners, mut owner_bounds) = (Vec::new(), vec![0]);
+        let mut cross_owners = Vec::new();
         let mut count = 0u32;
         for w in bounds.windows(2) {
             let end = w[1] as u32;
@@ -144,8 +149,16 @@ impl Ranges {
                 }
             }
             ord_bounds.push(count as usize);
-            owner_bounds.push(cross_owners.len());
         }
+        let pieces = 4 * parts.max(1);
+        let chunks: Vec<usize> = (0..=pieces).map(|c| c * cross_owners.len() / pieces).collect();
+        let at = |c: usize, first: usize, of: &dyn Fn(usize) -> usize, last: usize| match c {
+            0 => first,
+            c if c == pieces => last,
+            c => cross_owners.get(chunks[c]).map_or(last, |&a| of(a as usize)),
+        };
+        let chunk_slots = (0..=pieces).map(|c| at(c, 0, &|a| row[a] as usize, total)).collect();
+        let chunk_ords = (0..=pieces).map(|c| at(c, 0, &|a| cross_ord[a] as usize, count as usize)).collect();
         let (col_offsets, col_entries) = col;
         let mut cross_in = Vec::new();
         let mut in_bounds = vec![0];
@@ -163,7 +176,18 @@ impl Ranges {
             }
             in_bounds.push(cross_in.len());
         }
-        Self { bounds, cross_start, cross_ord, ord_bounds, cross_in, in_bounds, cross_owners, owner_bounds }
+        Self {
+            bounds,
+            cross_start,
+            cross_ord,
+            ord_bounds,
+            cross_in,
+            in_bounds,
+            cross_owners,
+            chunks,
+            chunk_slots,
+            chunk_ords,
+        }
     }
 }
 
