@@ -450,6 +450,11 @@ impl Simulation {
     /// pairs in ascending j, its walls, whatever the split; the energy audit is summed per block,
     /// in slot order, then in block order: the result is the same for any thread count.
     pub fn evaluate_forces(&mut self, spring_dt: f64, kick: Option<f64>) {
+        assert_eq!(
+            self.pairs.ranges.bounds.last().copied(),
+            Some(self.particles.len()),
+            "the pair list must be built for these particles before a force evaluation"
+        );
         let law = self.law;
         let dt = spring_dt;
         let geo = PairFrame::new(self.pbc, self.sector);

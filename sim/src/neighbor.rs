@@ -68,8 +68,8 @@ pub const OWNER_BLOCK: usize = 256;
 ///
 /// Within a range, each pair adds its force to both particles as it is evaluated. A particle's
 /// sum then runs: gravity, the pairs where it is j in ascending i, the pairs it owns in ascending
-/// j, its walls, whatever the split: cross pairs are evaluated first (their results kept here),
-/// and a range starts each particle's sum with the cross pairs where it is j (all with i below
+/// j, its walls, whatever the split: cross pairs are evaluated first (their results kept by the
+/// engine), and a range starts each particle's sum with the cross pairs where it is j (i below
 /// the range, so first in ascending i), while an owner takes its cross pairs at their place in
 /// its row (its last partners, as rows ascend in j). So the forces are the same bits for any
 /// split, and the split can follow the thread count.
