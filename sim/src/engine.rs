@@ -503,10 +503,10 @@ impl Simulation {
                         let a = a as usize;
                         let cs = ranges.cross_start[a] as usize;
                         let first_ord = ranges.cross_ord[a] as usize - ranges.chunk_ords[chunk];
+                        let owner = Owner::of(&state, a);
                         for k in cs..row[a + 1] as usize {
                             let c = first_ord + (k - cs);
                             let mut dropped = 0.0;
-                            let owner = Owner::of(&state, a);
                             let pair = (jj[k] as usize, image[k], shift[k]);
                             match pending.push_if_touching::<SEP_GENERAL>(
                                 &law,

@@ -82,8 +82,6 @@ pub struct Ranges {
     pub cross_start: Vec<u32>,
     /// Per particle: the ordinal of its first cross pair (cross pairs numbered in slot order).
     pub cross_ord: Vec<u32>,
-    /// Range r's owners have the cross ordinals `ord_bounds[r]..ord_bounds[r + 1]`.
-    pub ord_bounds: Vec<usize>,
     /// Cross pairs by partner, (j, ordinal), ascending j and for each j ascending i; those with
     /// j in range r are `cross_in[in_bounds[r]..in_bounds[r + 1]]`.
     pub cross_in: Vec<(u32, u32)>,
@@ -102,13 +100,13 @@ pub struct Ranges {
 impl Ranges {
     /// Number of cross pairs.
     pub fn cross_count(&self) -> usize {
-        self.ord_bounds.last().copied().unwrap_or(0)
+        self.chunk_ords.last().copied().unwrap_or(0)
     }
 
     /// Bytes held (capacities).
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        (self.bounds.capacity() + self.ord_bounds.capacity() + self.in_bounds.capacity()) * size_of::<usize>()
+        (self.bounds.capacity() + self.in_bounds.capacity()) * size_of::<usize>()
             + (self.cross_start.capacity() + self.cross_ord.capacity() + self.cross_owners.capacity()) * 4
             + (self.chunks.capacity() + self.chunk_slots.capacity() + self.chunk_ords.capacity()) * size_of::<usize>()
             + self.cross_in.capacity() * 8
@@ -133,7 +131,6 @@ impl Ranges {
         bounds.push(n);
         let mut cross_start = vec![0u32; n];
         let mut cross_ord = vec![0u32; n];
-        let mut ord_bounds = vec![0];
         let mut cross_owners = Vec::new();
         let mut count = 0u32;
         for w in bounds.windows(2) {
@@ -148,7 +145,6 @@ impl Ranges {
                     cross_owners.push(a as u32);
                 }
             }
-            ord_bounds.push(count as usize);
         }
         let pieces = 4 * parts.max(1);
         let chunks: Vec<usize> = (0..=pieces).map(|c| c * cross_owners.len() / pieces).collect();
@@ -176,18 +172,7 @@ impl Ranges {
             }
             in_bounds.push(cross_in.len());
         }
-        Self {
-            bounds,
-            cross_start,
-            cross_ord,
-            ord_bounds,
-            cross_in,
-            in_bounds,
-            cross_owners,
-            chunks,
-            chunk_slots,
-            chunk_ords,
-        }
+        Self { bounds, cross_start, cross_ord, cross_in, in_bounds, cross_owners, chunks, chunk_slots, chunk_ords }
     }
 }
 
