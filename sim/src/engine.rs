@@ -890,6 +890,8 @@ fn split_rows<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
 /// Contacts of particle `a` with every wall: adds their forces and torques to `f`, `t`, updates
 /// the wall springs `ws` (and spin springs `wspin`, empty without spin resistance) and outputs
 /// `wo` (one per wall); returns the energy audit [J]: dissipated, work done by the walls.
+/// A particle apart from a wall costs its geometry test and, only when the contact just opened,
+/// the reset of what it kept (most particles touch no wall).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn wall_contacts(
@@ -903,38 +905,68 @@ fn wall_contacts(
     dt: f64,
 ) -> [f64; 2] {
     let mut audit = [0.0; 2];
+    let (x, radius) = (p.pos[a], p.radius[a]);
     for (w, wall) in walls.iter().enumerate() {
-        match wall.geometry(p.pos[a], p.radius[a]) {
+        match wall.geometry(x, radius) {
             None => {
-                if ws[w] != DVec3::ZERO {
-                    audit[0] += energy::dropped_spring(law, ws[w]);
-                    ws[w] = DVec3::ZERO;
+                let kept_spin = wspin.get(w).is_some_and(|s| *s != SpinSprings::default());
+                if wo[w].touching || ws[w] != DVec3::ZERO || kept_spin {
+                    audit[0] += wall_opened(law, &mut ws[w], wspin.get_mut(w), &mut wo[w]);
                 }
-                if let Some(s) = wspin.get_mut(w) {
-                    *s = SpinSprings::default();
-                }
-                wo[w] = WallOut::default();
             }
             Some(g) => {
-                let cp = p.pos[a] - g.lever_i * g.n;
-                let v_wall = wall.velocity_at(cp);
-                let v_ij = contact_velocity(&g, p.vel(a), v_wall, p.omega(a), DVec3::ZERO);
-                let (r, dissipated) = law.evaluate_with_energy(&g, v_ij, ws[w], dt);
-                audit[0] += dissipated;
-                audit[1] += (r.f_normal + r.f_tangential).dot(v_wall) * dt;
-                ws[w] = r.spring;
-                if law.has_spin_resistance() {
-                    let fn_mag = r.f_normal.dot(g.n);
-                    let w_rel = p.omega(a) - wall.spin_at(cp);
-                    *t += law.spin_torque(&g, p.radius[a], w_rel, fn_mag, &mut wspin[w], dt);
-                }
-                wo[w] = WallOut { touching: true, sliding: r.sliding, force: r.f_normal + r.f_tangential };
-                *f += r.f_normal + r.f_tangential;
-                *t += r.torque_i;
+                let e = wall_touching(law, wall, p, a, &g, (&mut ws[w], wspin.get_mut(w), &mut wo[w]), f, t, dt);
+                audit[0] += e[0];
+                audit[1] += e[1];
             }
         }
     }
     audit
+}
+
+/// A wall contact that is open: drops its springs (returns the energy they held [J]) and
+/// clears its output.
+#[inline(never)]
+fn wall_opened(law: &Law, ws: &mut DVec3, wspin: Option<&mut SpinSprings>, wo: &mut WallOut) -> f64 {
+    let dropped = if *ws != DVec3::ZERO { energy::dropped_spring(law, *ws) } else { 0.0 };
+    *ws = DVec3::ZERO;
+    if let Some(s) = wspin {
+        *s = SpinSprings::default();
+    }
+    *wo = WallOut::default();
+    dropped
+}
+
+/// A touching wall contact with geometry `g`: the law, the spring update, the output and the
+/// force and torque added to `f`, `t`; returns [dissipated, work done by the wall] [J].
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn wall_touching(
+    law: &Law,
+    wall: &Wall,
+    p: &StateView<'_>,
+    a: usize,
+    g: &Geometry,
+    (ws, wspin, wo): (&mut DVec3, Option<&mut SpinSprings>, &mut WallOut),
+    f: &mut DVec3,
+    t: &mut DVec3,
+    dt: f64,
+) -> [f64; 2] {
+    let cp = p.pos[a] - g.lever_i * g.n;
+    let v_wall = wall.velocity_at(cp);
+    let v_ij = contact_velocity(g, p.vel(a), v_wall, p.omega(a), DVec3::ZERO);
+    let (r, dissipated) = law.evaluate_with_energy(g, v_ij, *ws, dt);
+    let work = (r.f_normal + r.f_tangential).dot(v_wall) * dt;
+    *ws = r.spring;
+    if let Some(s) = wspin {
+        let fn_mag = r.f_normal.dot(g.n);
+        let w_rel = p.omega(a) - wall.spin_at(cp);
+        *t += law.spin_torque(g, p.radius[a], w_rel, fn_mag, s, dt);
+    }
+    *wo = WallOut { touching: true, sliding: r.sliding, force: r.f_normal + r.f_tangential };
+    *f += r.f_normal + r.f_tangential;
+    *t += r.torque_i;
+    [dissipated, work]
 }
 
 /// The periodicity a pair is evaluated in.

@@ -93,8 +93,12 @@ impl Wall {
     pub fn geometry(&self, x: DVec3, a: f64) -> Option<Geometry> {
         match self.shape {
             Shape::Plane { point0, normal } => plane_geometry(x, a, point0 + self.displacement, normal),
-            Shape::CylinderOutside { radius } => cylinder_geometry(x, a, radius, 1.0),
-            Shape::CylinderInside { radius } => cylinder_geometry(x, a, radius, -1.0),
+            Shape::CylinderOutside { radius } => {
+                cylinder_may_touch(x, radius, radius + a).then(|| cylinder_geometry(x, a, radius, 1.0)).flatten()
+            }
+            Shape::CylinderInside { radius } => {
+                cylinder_may_touch(x, radius - a, radius).then(|| cylinder_geometry(x, a, radius, -1.0)).flatten()
+            }
         }
     }
 
@@ -106,9 +110,21 @@ impl Wall {
     }
 }
 
+/// False when a centre at `x` is surely not at a cylindrical radius strictly between `r_lo`
+/// and `r_hi` [m]: a test on r² with a relative margin of 1e-9 (far above the rounding of r),
+/// so that a particle far from a cylinder costs no square root or division (the compiler would
+/// otherwise compute them ahead for every particle). The exact test follows in
+/// `cylinder_geometry`.
+#[inline(always)]
+fn cylinder_may_touch(x: DVec3, r_lo: f64, r_hi: f64) -> bool {
+    let r2 = x.x * x.x + x.y * x.y;
+    let lo = r_lo.max(0.0);
+    r2 < r_hi * r_hi * (1.0 + 1e-9) && r2 > lo * lo * (1.0 - 1e-9)
+}
+
 /// Sphere against a z-axis cylinder of radius `radius`; `side` = +1 for particles outside it,
 /// −1 for particles inside. The normal points from the wall to the particle (radially).
-#[inline]
+#[inline(never)]
 fn cylinder_geometry(x: DVec3, a: f64, radius: f64, side: f64) -> Option<Geometry> {
     let r = (x.x * x.x + x.y * x.y).sqrt();
     let dist = side * (r - radius);
