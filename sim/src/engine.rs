@@ -339,6 +339,9 @@ impl Simulation {
         let Particles { pos, vel, omega, force, torque, mass, inv_mass, inv_inertia, kind, .. } = &mut self.particles;
         let (force, torque, mass, inv_mass, inv_inertia, kind) =
             (&*force, &*torque, &*mass, &*inv_mass, &*inv_inertia, &*kind);
+        // Each block reads its own sub-slices (no bounds checks, no pointers reloaded per
+        // particle); without a reference (the list is not built) no displacement is checked.
+        let has_reference = reference.len() == n;
         let blocks: Vec<DriftBlock> = pos
             .par_chunks_mut(BLOCK)
             .zip(vel.par_chunks_mut(BLOCK))
@@ -346,15 +349,19 @@ impl Simulation {
             .enumerate()
             .map(|(b, ((xs, vs), ws))| {
                 let mut out = DriftBlock::default();
-                for (l, ((x, v), w)) in xs.iter_mut().zip(vs.iter_mut()).zip(ws.iter_mut()).enumerate() {
-                    let i = b * BLOCK + l;
-                    let im = inv_mass[i];
+                let r = b * BLOCK..b * BLOCK + xs.len();
+                let (fs, ts, ms) = (&force[r.clone()], &torque[r.clone()], &mass[r.clone()]);
+                let (ims, iis, ks) = (&inv_mass[r.clone()], &inv_inertia[r.clone()], &kind[r.clone()]);
+                let refs = if has_reference { &reference[r.clone()] } else { &[][..] };
+                let parts = xs.iter_mut().zip(vs.iter_mut()).zip(ws.iter_mut());
+                let props = fs.iter().zip(ts).zip(ms.iter().zip(ims).zip(iis.iter().zip(ks)));
+                for (l, (((x, v), w), ((f, t), ((m, &im), (ii, k))))) in parts.zip(props).enumerate() {
                     if im != 0.0 {
-                        *v += force[i] * (im * h);
-                        *w += torque[i] * (inv_inertia[i] * h);
-                        out.work_gravity += mass[i] * gravity.dot(*v) * dt;
+                        *v += *f * (im * h);
+                        *w += *t * (ii * h);
+                        out.work_gravity += m * gravity.dot(*v) * dt;
                     }
-                    let moved = match kind[i] {
+                    let moved = match *k {
                         Kind::Glued(k) => {
                             let wall = &walls[k as usize];
                             *x = match wall.motion {
@@ -374,12 +381,13 @@ impl Simulation {
                             *x = pbc.wrap(moved);
                             if *x != moved {
                                 let sign = |a: f64, b: f64| (b > a) as i8 - (b < a) as i8;
+                                let i = r.start + l;
                                 out.box_wraps.push((i, [sign(moved.x, x.x), sign(moved.y, x.y), sign(moved.z, x.z)]));
                             }
                             moved
                         }
                     };
-                    if let Some(r) = reference.get(i) {
+                    if let Some(r) = refs.get(l) {
                         out.moved_far |= (moved - *r).length_squared() > limit2;
                     }
                 }
