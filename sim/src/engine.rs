@@ -634,33 +634,32 @@ impl Simulation {
                             }
                             pending.flush::<false>(&law, &geo, &state, dt, &mut blk, &mut audit);
                         });
-                        for (a, &im) in (b0..b1).zip(&inv_mass[b0..b1]) {
-                            let w = (a - s) * stride..(a - s + 1) * stride;
-                            let wspin = wspins.get_mut(w.clone()).unwrap_or_default();
-                            let (f, t) = (&mut blk.force[a - s], &mut blk.torque[a - s]);
-                            let w_audit = wall_contacts(
-                                &law,
-                                walls,
-                                &state,
-                                a,
-                                (&mut wsprings[w.clone()], wspin, &mut wouts[w]),
-                                f,
-                                t,
-                                dt,
-                            );
-                            if im != 0.0 {
-                                audit.dissipated += w_audit[0];
-                                audit.work += w_audit[1];
+                        // Walls, then the second half kick of the step (the block's sums are
+                        // then complete), over the block's own sub-slices.
+                        let (l0, l1) = (b0 - s, b1 - s);
+                        let (fs, ts) = (&mut blk.force[l0..l1], &mut blk.torque[l0..l1]);
+                        if !walls.is_empty() {
+                            let wsp = wsprings[l0 * stride..l1 * stride].chunks_exact_mut(stride);
+                            let wot = wouts[l0 * stride..l1 * stride].chunks_exact_mut(stride);
+                            let mut wsn = wspins.get_mut(l0 * stride..l1 * stride).map(|v| v.chunks_exact_mut(stride));
+                            let per_particle = fs.iter_mut().zip(ts.iter_mut()).zip(wsp.zip(wot));
+                            for (l, ((f, t), (ws, wo))) in per_particle.enumerate() {
+                                let wspin = wsn.as_mut().and_then(Iterator::next).unwrap_or_default();
+                                let a = b0 + l;
+                                let w_audit = wall_contacts(&law, walls, &state, a, (ws, wspin, wo), f, t, dt);
+                                if inv_mass[a] != 0.0 {
+                                    audit.dissipated += w_audit[0];
+                                    audit.work += w_audit[1];
+                                }
                             }
                         }
-                        // The second half kick of the step: the block's sums are complete.
                         if let Some(h) = kick {
-                            for a in b0..b1 {
-                                let im = inv_mass[a];
+                            let (vs, ws) = (&mut vel[l0..l1], &mut omega[l0..l1]);
+                            let inv = inv_mass[b0..b1].iter().zip(&inv_inertia[b0..b1]);
+                            for (((v, w), (f, t)), (&im, &ii)) in vs.iter_mut().zip(ws).zip(fs.iter().zip(ts.iter())).zip(inv) {
                                 if im != 0.0 {
-                                    let l = a - s;
-                                    vel[l] += blk.force[l] * (im * h);
-                                    omega[l] += blk.torque[l] * (inv_inertia[a] * h);
+                                    *v += *f * (im * h);
+                                    *w += *t * (ii * h);
                                 }
                             }
                         }
