@@ -365,15 +365,7 @@ impl PairList {
                 }
             }
         }
-        // Cells of half the reach with a pruned 5×5×5 stencil where every periodic axis has at
-        // least 5 of them and every site lies in the box (a third of the volume of the 3×3×3
-        // stencil of reach-sized cells is searched); otherwise reach-sized cells.
-        let inside = site_pos.iter().all(|x| pbc.contains(*x));
-        let (cells, grid) = match CellGrid::bin(&site_pos, pbc, 0.5 * reach, 2) {
-            (cells, grid) if inside && grid.distinct_images() => (cells, grid),
-            _ => CellGrid::bin(&site_pos, pbc, reach, 1),
-        };
-        let rows = grid.stencil_rows(reach);
+        let (cells, grid) = CellGrid::bin(&site_pos, pbc, reach);
         // Each particle's partners in parallel (blocks of particles, results in particle order,
         // so the list is the same for any thread count), then concatenated.
         let skin = self.skin;
@@ -381,19 +373,15 @@ impl PairList {
         // cell of a stencil is one periodic image: its shift is known once per cell instead of
         // a minimum-image test per candidate (the same bits: x − L is x + (−L)).
         let shifts = shift_vectors(pbc.len);
-        let cell_shifts = grid.distinct_images() && inside;
-        let partners = |a: usize, stencil: &mut Stencil, out: &mut Vec<(u32, u32, i8, u8)>| {
+        let cell_shifts = grid.distinct_images() && site_pos.iter().all(|x| pbc.contains(*x));
+        let partners = |a: usize, stencil: &mut Vec<(usize, u8)>, out: &mut Vec<(u32, u32, i8, u8)>| {
             let pa = particles.pos[a];
             let ra = particles.radius[a];
             let free_a = particles.kind[a] == Kind::Free;
             let first = out.len();
-            let home = grid.cell_of(pa);
-            if stencil.home != Some(home) {
-                grid.stencil(home, &rows, &mut stencil.runs);
-                stencil.home = Some(home);
-            }
-            for &(c0, c1, cell_shift) in &stencil.runs {
-                for &q in &cells.members[cells.start[c0]..cells.start[c1 + 1]] {
+            grid.stencil(grid.cell_of(pa), stencil);
+            for &(c, cell_shift) in stencil.iter() {
+                for &q in &cells.members[cells.start[c]..cells.start[c + 1]] {
                     let q = q as usize;
                     let b = site_owner[q] as usize;
                     if b <= a || (!free_a && particles.kind[b] != Kind::Free) {
@@ -418,7 +406,7 @@ impl PairList {
         let blocks: Vec<Vec<(u32, u32, i8, u8)>> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
             .map(|blk| {
-                let mut stencil = Stencil { home: None, runs: Vec::with_capacity(25) };
+                let mut stencil = Vec::with_capacity(27);
                 let mut out = Vec::with_capacity(8 * BLOCK);
                 for a in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
                     partners(a, &mut stencil, &mut out);
@@ -692,32 +680,10 @@ struct CellGrid {
     size: DVec3,
     dims: [usize; 3],
     periodic: [bool; 3],
-    /// Cells searched either side of a particle's own along each axis: 1 for cells at least
-    /// the reach wide, 2 for cells at least half of it.
-    span: usize,
-}
-
-/// The stencil rows of a grid (`CellGrid::stencil_rows`): (dy, dz, largest |dx|), and the same
-/// as offsets (first, last) of cell indices from an interior home cell.
-struct StencilRows {
-    rows: Vec<(isize, isize, isize)>,
-    offsets: Vec<(isize, isize)>,
-}
-
-/// `shift_code` of no periodic shift.
-const UNSHIFTED: u8 = 13;
-
-/// The search stencil of one home cell, kept while consecutive particles share that cell:
-/// runs of consecutive cells (first, last, `shift_code` of the periodic image they stand for).
-struct Stencil {
-    home: Option<usize>,
-    runs: Vec<(usize, usize, u8)>,
 }
 
 impl CellGrid {
-    /// Bins `positions` into cells at least `min_cell` wide (fewer where the number of cells is
-    /// capped), searched `span` cells either side; `min_cell` × `span` must cover the reach.
-    fn bin(positions: &[DVec3], pbc: &PeriodicBox, min_cell: f64, span: usize) -> (CellMembers, CellGrid) {
+    fn bin(positions: &[DVec3], pbc: &PeriodicBox, min_cell: f64) -> (CellMembers, CellGrid) {
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
         for p in positions {
@@ -753,7 +719,7 @@ impl CellGrid {
         for k in 0..3 {
             size[k] /= dims[k] as f64;
         }
-        let grid = CellGrid { origin, size, dims, periodic: pbc.periodic, span };
+        let grid = CellGrid { origin, size, dims, periodic: pbc.periodic };
         let ncell = dims[0] * dims[1] * dims[2];
         let mut count = vec![0usize; ncell + 1];
         let cell: Vec<usize> = positions.iter().map(|p| grid.cell_of(*p)).collect();
@@ -782,94 +748,16 @@ impl CellGrid {
         (z * self.dims[1] + y) * self.dims[0] + x
     }
 
-    /// True when the block of 2 `span` + 1 cells along each axis around any cell holds distinct
-    /// cells on the periodic axes, so that each stencil cell is one periodic image.
+    /// True when the 3×3×3 block around any cell holds 27 distinct cells on the periodic axes
+    /// (at least 3 cells along each), so that each stencil cell is one periodic image.
     fn distinct_images(&self) -> bool {
-        (0..3).all(|k| !self.periodic[k] || self.dims[k] > 2 * self.span)
-    }
-
-    /// The rows of the stencil (`span` > 1): for each (dy, dz) within `span`, the largest |dx|
-    /// of a cell that can hold a partner within `reach` [m] of a site in the home cell (the gap
-    /// between two cells o apart along an axis is (|o| − 1) cell widths); rows that cannot are
-    /// left out. Exact in the widths, so no partner is missed whatever the cells' aspect.
-    /// With each row, the cell offsets of its run from the home cell (for home cells at least
-    /// `span` cells from every face, where no run wraps or clips).
-    fn stencil_rows(&self, reach: f64) -> StencilRows {
-        let span = self.span as isize;
-        let gap = |o: isize, k: usize| (o.abs() - 1).max(0) as f64 * self.size[k];
-        let mut rows = Vec::new();
-        for dz in -span..=span {
-            for dy in -span..=span {
-                let yz = gap(dy, 1).powi(2) + gap(dz, 2).powi(2);
-                if let Some(mx) = (0..=span).rev().find(|&dx| yz + gap(dx, 0).powi(2) < reach * reach) {
-                    rows.push((dy, dz, mx));
-                }
-            }
-        }
-        let d = self.dims.map(|n| n as isize);
-        let offsets =
-            rows.iter().map(|&(dy, dz, mx)| ((dz * d[1] + dy) * d[0] - mx, (dz * d[1] + dy) * d[0] + mx)).collect();
-        StencilRows { rows, offsets }
-    }
-
-    /// The stencil of `cell` as runs of consecutive cells (`out`), each with its `shift_code`:
-    /// with `span` 1, every distinct cell of the 3×3×3 block alone; with `span` 2, each row of
-    /// `rows` as one run of cells along x (two where it wraps across a periodic x face).
-    fn stencil(&self, cell: usize, rows: &StencilRows, out: &mut Vec<(usize, usize, u8)>) {
-        if self.span == 1 {
-            let mut cells = Vec::with_capacity(27);
-            self.stencil3(cell, &mut cells);
-            out.clear();
-            out.extend(cells.into_iter().map(|(c, sh)| (c, c, sh)));
-            return;
-        }
-        out.clear();
-        let d = self.dims.map(|n| n as isize);
-        let (x, y, z) = (
-            (cell % self.dims[0]) as isize,
-            ((cell / self.dims[0]) % self.dims[1]) as isize,
-            (cell / (self.dims[0] * self.dims[1])) as isize,
-        );
-        let span = self.span as isize;
-        if [x, y, z].iter().zip(d).all(|(&c, n)| c >= span && c + span < n) {
-            let home = cell as isize;
-            out.extend(rows.offsets.iter().map(|&(lo, hi)| ((home + lo) as usize, (home + hi) as usize, UNSHIFTED)));
-            return;
-        }
-        // A cell reached by wrapping below 0 holds sites one box edge up: their image is the
-        // site minus L, so r_i − r_j gains +L (shift +1); wrapping above the top, −1.
-        let wrap = |v: isize, k: usize| -> Option<(isize, i8)> {
-            if (0..d[k]).contains(&v) {
-                Some((v, 0))
-            } else if self.periodic[k] {
-                Some((v.rem_euclid(d[k]), if v < 0 { 1 } else { -1 }))
-            } else {
-                None
-            }
-        };
-        for &(dy, dz, mx) in &rows.rows {
-            let (Some((yy, sy)), Some((zz, sz))) = (wrap(y + dy, 1), wrap(z + dz, 2)) else { continue };
-            let base = ((zz * d[1] + yy) * d[0]) as usize;
-            let (lo, hi) = (x - mx, x + mx);
-            if !self.periodic[0] {
-                let (lo, hi) = (lo.max(0), hi.min(d[0] - 1));
-                out.push((base + lo as usize, base + hi as usize, shift_code([0, sy, sz])));
-                continue;
-            }
-            if lo < 0 {
-                out.push((base + (lo + d[0]) as usize, base + (d[0] - 1) as usize, shift_code([1, sy, sz])));
-            }
-            out.push((base + lo.max(0) as usize, base + hi.min(d[0] - 1) as usize, shift_code([0, sy, sz])));
-            if hi >= d[0] {
-                out.push((base, base + (hi - d[0]) as usize, shift_code([-1, sy, sz])));
-            }
-        }
+        (0..3).all(|k| !self.periodic[k] || self.dims[k] >= 3)
     }
 
     /// The distinct cells of the 3×3×3 block around `cell` (wrapped on periodic axes), each with
     /// the `shift_code` of the periodic image it stands for (meaningful when
     /// `distinct_images`).
-    fn stencil3(&self, cell: usize, out: &mut Vec<(usize, u8)>) {
+    fn stencil(&self, cell: usize, out: &mut Vec<(usize, u8)>) {
         out.clear();
         let x = cell % self.dims[0];
         let y = (cell / self.dims[0]) % self.dims[1];
@@ -982,7 +870,7 @@ mod tests {
         let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [false; 3]);
         let mut list = PairList::new(0.01, false);
         list.rebuild(&particles, &pbc, None);
-        let (cells, _) = CellGrid::bin(&particles.pos, &pbc, 2.0 * particles.radius_max() + 0.01, 1);
+        let (cells, _) = CellGrid::bin(&particles.pos, &pbc, 2.0 * particles.radius_max() + 0.01);
         assert!(cells.start.len() <= 8 * 200 + 4096 + 1, "{} cells", cells.start.len());
         let mut brute = 0;
         for a in 0..particles.len() {
@@ -994,44 +882,6 @@ mod tests {
             }
         }
         assert_eq!(list.len(), brute);
-    }
-
-    /// The half-reach cells with their pruned 5×5×5 stencil (runs along x, wrapped across
-    /// periodic x faces, clipped at open ones) find exactly the pairs of a brute-force search:
-    /// open and periodic boxes, cells of unequal widths, and a periodic axis too short for five
-    /// cells (which falls back to reach-wide cells).
-    #[test]
-    fn half_cell_stencil_finds_the_pairs_of_a_brute_force_search() {
-        let cases = [
-            (DVec3::new(1.0, 1.0, 1.0), [false, false, false], 2),
-            (DVec3::new(1.0, 1.0, 1.0), [true, true, true], 2),
-            (DVec3::new(1.3, 0.6, 2.1), [true, false, true], 2),
-            (DVec3::new(0.45, 1.0, 1.0), [true, true, false], 1),
-        ];
-        for (case, &(len, periodic, span)) in cases.iter().enumerate() {
-            let mut particles = random_particles(700, 1.0, 11 + case as u64);
-            for x in &mut particles.pos {
-                *x *= len;
-            }
-            let pbc = PeriodicBox::new(DVec3::ZERO, len, periodic);
-            let reach = 2.0 * particles.radius_max() + 0.01;
-            let (_, grid) = CellGrid::bin(&particles.pos, &pbc, 0.5 * reach, 2);
-            assert_eq!(if grid.distinct_images() { 2 } else { 1 }, span, "case {case}: the grid it exercises");
-            let mut list = PairList::new(0.01, false);
-            list.rebuild(&particles, &pbc, None);
-            let mut brute = Vec::new();
-            for a in 0..particles.len() {
-                for b in a + 1..particles.len() {
-                    let cut = particles.radius[a] + particles.radius[b] + 0.01;
-                    if pbc.min_image(particles.pos[a] - particles.pos[b]).length_squared() < cut * cut {
-                        brute.push((a as u32, b as u32));
-                    }
-                }
-            }
-            let got: Vec<(u32, u32)> = list.i.iter().copied().zip(list.j.iter().copied()).collect();
-            assert!(brute.len() > 1000, "case {case}: {} pairs", brute.len());
-            assert_eq!(got, brute, "case {case}");
-        }
     }
 
     /// The cell list finds exactly the pairs a brute-force search finds, for polydisperse
