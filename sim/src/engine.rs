@@ -656,7 +656,9 @@ impl Simulation {
                         if let Some(h) = kick {
                             let (vs, ws) = (&mut vel[l0..l1], &mut omega[l0..l1]);
                             let inv = inv_mass[b0..b1].iter().zip(&inv_inertia[b0..b1]);
-                            for (((v, w), (f, t)), (&im, &ii)) in vs.iter_mut().zip(ws).zip(fs.iter().zip(ts.iter())).zip(inv) {
+                            for (((v, w), (f, t)), (&im, &ii)) in
+                                vs.iter_mut().zip(ws).zip(fs.iter().zip(ts.iter())).zip(inv)
+                            {
                                 if im != 0.0 {
                                     *v += *f * (im * h);
                                     *w += *t * (ii * h);
