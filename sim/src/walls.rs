@@ -174,6 +174,44 @@ pub struct WallSprings {
 mod tests {
     use super::*;
 
+    /// The r² pre-test of the cylinders rejects only spheres that the exact test rejects too:
+    /// centres swept across both edges of the contact band (radius R, R + a outside; R − a, R
+    /// inside), down to steps of a few ulps of r, give the same geometry with and without it.
+    #[test]
+    fn cylinder_pre_test_keeps_every_touching_sphere() {
+        let a = 0.37e-3;
+        for (shape, side, edges) in [
+            (Shape::CylinderOutside { radius: 0.0104 }, 1.0, [0.0104, 0.0104 + a]),
+            (Shape::CylinderInside { radius: 0.0411 }, -1.0, [0.0411 - a, 0.0411]),
+        ] {
+            let wall = Wall {
+                name: "c".into(),
+                shape,
+                motion: Motion::RotateZ { omega: 0.0, r_min: 0.0 },
+                displacement: DVec3::ZERO,
+            };
+            let radius = match shape {
+                Shape::CylinderOutside { radius } | Shape::CylinderInside { radius } => radius,
+                Shape::Plane { .. } => unreachable!(),
+            };
+            let mut touching = 0;
+            for edge in edges {
+                for step in [1e-6, 1e-12, 1e-15, 4e-17] {
+                    for k in -40i32..=40 {
+                        for phi in [0.0f64, 0.7, 2.9, -1.3] {
+                            let r = edge + k as f64 * step;
+                            let x = DVec3::new(r * phi.cos(), r * phi.sin(), 0.01);
+                            let exact = cylinder_geometry(x, a, radius, side);
+                            assert_eq!(wall.geometry(x, a), exact, "r = {r:e}, φ = {phi}");
+                            touching += exact.is_some() as usize;
+                        }
+                    }
+                }
+            }
+            assert!(touching > 500, "{touching} touching centres probed");
+        }
+    }
+
     #[test]
     fn cylinders_push_radially_towards_the_gap() {
         let inner = Wall {
