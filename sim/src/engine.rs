@@ -23,7 +23,7 @@ use crate::neighbor::{
 };
 use crate::rng::Rng;
 use crate::state::{Kind, Particles, reorder_strided};
-use crate::walls::{Motion, Wall, WallContact, WallOut};
+use crate::walls::{Motion, Wall, WallCandidates, WallContact, WallOut};
 
 /// The particles are put into a spatial (row-of-cells) order at the start of every step whose number
 /// is a multiple of this (as LAMMPS `atom_modify sort`, whose default is also 1000 steps): a
@@ -50,6 +50,8 @@ pub struct Simulation {
     /// law has rolling or torsion resistance.
     pub wall_spin: Vec<SpinSprings>,
     pub wall_out: Vec<WallOut>,
+    /// The particles that may touch a wall (derived, refreshed at each pair-list build).
+    pub wall_candidates: WallCandidates,
     /// Running energy audit (checkpointed).
     pub audit: EnergyAudit,
     pub pbc: PeriodicBox,
@@ -160,6 +162,7 @@ impl Simulation {
             wall_springs: vec![DVec3::ZERO; n * stride],
             wall_spin: vec![SpinSprings::default(); if law.has_spin_resistance() { n * stride } else { 0 }],
             wall_out: vec![WallOut::default(); n * stride],
+            wall_candidates: WallCandidates::default(),
             audit: EnergyAudit::default(),
             pbc,
             sector: None,
@@ -399,6 +402,7 @@ impl Simulation {
             self.audit.work_gravity += block.work_gravity;
             moved_far |= block.moved_far;
             for (idx, w) in block.box_wraps {
+                self.wall_candidates.mark(idx);
                 let delta = DVec3::new(w[0] as f64 * pbc.len.x, w[1] as f64 * pbc.len.y, w[2] as f64 * pbc.len.z);
                 self.pairs.on_box_wrap(idx, w, delta);
             }
@@ -438,6 +442,7 @@ impl Simulation {
                 }
             }
             self.pairs.on_wrap(i, k, sector);
+            self.wall_candidates.mark(i);
         }
     }
 
@@ -463,10 +468,12 @@ impl Simulation {
             Some(self.particles.len()),
             "the pair list must be built for these particles before a force evaluation"
         );
+        self.refresh_wall_candidates();
         let law = self.law;
         let dt = spring_dt;
         let geo = PairFrame::new(self.pbc, self.sector);
         let stride = self.wall_stride();
+        let near_wall = self.wall_candidates.near();
         let walls = &self.walls;
         let gravity = self.gravity;
         let Particles { pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, .. } = &mut self.particles;
@@ -646,6 +653,9 @@ impl Simulation {
                             for (l, ((f, t), (ws, wo))) in per_particle.enumerate() {
                                 let wspin = wsn.as_mut().and_then(Iterator::next).unwrap_or_default();
                                 let a = b0 + l;
+                                if !near_wall[a] {
+                                    continue;
+                                }
                                 let w_audit = wall_contacts(&law, walls, &state, a, (ws, wspin, wo), f, t, dt);
                                 if inv_mass[a] != 0.0 {
                                     audit.dissipated += w_audit[0];
@@ -677,6 +687,25 @@ impl Simulation {
             self.audit.work_walls += w;
         }
         self.forces_valid = true;
+    }
+
+    /// Recomputes which particles may touch a wall when the flags are stale (a new pair-list
+    /// build, a plane moved along its normal, other walls or particles).
+    fn refresh_wall_candidates(&mut self) {
+        let (n, build, skin) = (self.particles.len(), self.pairs.builds, self.pairs.skin);
+        if self.wall_candidates.is_current(&self.walls, n, build, skin) {
+            return;
+        }
+        let stride = self.wall_stride();
+        let (springs, spins, outs) = (&self.wall_springs, &self.wall_spin, &self.wall_out);
+        let kept = |p: usize| {
+            let r = p * stride..(p + 1) * stride;
+            springs[r.clone()].iter().any(|s| *s != DVec3::ZERO)
+                || outs[r.clone()].iter().any(|o| *o != WallOut::default())
+                || spins.get(r).is_some_and(|s| s.iter().any(|s| *s != SpinSprings::default()))
+        };
+        let p = &self.particles;
+        self.wall_candidates.refresh(&self.walls, &p.pos, &p.radius, kept, build, skin);
     }
 
     /// Kinetic plus elastic energy now [J] (the audit's energy; rolling and torsion excluded).

@@ -102,6 +102,28 @@ impl Wall {
         }
     }
 
+    /// False only when a sphere (centre `x`, radius `a`) is apart from this wall by at least
+    /// `margin` [m]: its distance from the surface, computed as `geometry` computes it, is at
+    /// least a + `margin` (so with `margin` = 0 it is false exactly where `geometry` is `None`
+    /// from being too far; a sphere on the wrong side of the surface counts as within).
+    pub fn within(&self, x: DVec3, a: f64, margin: f64) -> bool {
+        let dist = match self.shape {
+            Shape::Plane { point0, normal } => (x - (point0 + self.displacement)).dot(normal),
+            Shape::CylinderOutside { radius } => (x.x * x.x + x.y * x.y).sqrt() - radius,
+            Shape::CylinderInside { radius } => -((x.x * x.x + x.y * x.y).sqrt() - radius),
+        };
+        dist < a + margin
+    }
+
+    /// How far the surface has moved along its own normal since t = 0 [m] (planes translate;
+    /// the cylinders' surfaces stay put whatever their material does).
+    pub fn normal_offset(&self) -> f64 {
+        match self.shape {
+            Shape::Plane { normal, .. } => self.displacement.dot(normal),
+            Shape::CylinderOutside { .. } | Shape::CylinderInside { .. } => 0.0,
+        }
+    }
+
     /// Advances the wall's own kinematic state by `dt` [s].
     pub fn advance(&mut self, dt: f64) {
         if let Motion::Translate { velocity } = self.motion {
@@ -134,6 +156,89 @@ fn cylinder_geometry(x: DVec3, a: f64, radius: f64, side: f64) -> Option<Geometr
     }
     let n = DVec3::new(side * x.x / r, side * x.y / r, 0.0);
     Some(Geometry { n, overlap, lever_i: a - 0.5 * overlap, lever_j: 0.0 })
+}
+
+/// The particles that may touch a wall (a wall "Verlet list", one flag per particle), so that a
+/// force evaluation tests only those: on the shared bed 4 % of the particles lie near its floor,
+/// and the wall pass over all of them cost 10 % of a step's instructions.
+///
+/// A particle is a candidate when, at the refresh, it lies within a + `margin` of some wall
+/// (`margin` = the Verlet skin) or keeps wall state (a spring or a touching output) to clear.
+/// The flags stay valid while no particle has moved more than skin/2 since the pair list was
+/// built (the list's own rebuild trigger; each build refreshes them) and no plane has moved
+/// more than skin/4 along its normal since the refresh: a particle that is not a candidate is
+/// then still apart from every wall by at least skin/4 and keeps no wall state, so skipping it
+/// changes no bit. Particles wrapped across a periodic boundary are marked as candidates until
+/// the next refresh. Derived state: never checkpointed.
+#[derive(Debug, Clone, Default)]
+pub struct WallCandidates {
+    /// Per particle: may touch a wall, or keeps wall state.
+    near: Vec<bool>,
+    /// Pair-list build the flags belong to.
+    build: u64,
+    /// Margin [m] (the skin at the refresh).
+    margin: f64,
+    /// The walls' shapes and normal offsets at the refresh.
+    shapes: Vec<Shape>,
+    offsets: Vec<f64>,
+    valid: bool,
+}
+
+impl WallCandidates {
+    /// True when the flags can be used for `n` particles, pair-list build `build` and these
+    /// walls with a list of skin `skin` [m].
+    pub fn is_current(&self, walls: &[Wall], n: usize, build: u64, skin: f64) -> bool {
+        self.valid
+            && self.near.len() == n
+            && self.build == build
+            && self.margin == skin
+            && self.shapes.len() == walls.len()
+            && walls
+                .iter()
+                .zip(&self.shapes)
+                .zip(&self.offsets)
+                .all(|((w, shape), off)| w.shape == *shape && (w.normal_offset() - off).abs() <= 0.25 * skin)
+    }
+
+    /// Recomputes the flags from positions `pos` and radii `radius`; `kept(p)` says whether
+    /// particle p keeps wall state. `build` is the pair list's build, `skin` its skin [m].
+    pub fn refresh(
+        &mut self,
+        walls: &[Wall],
+        pos: &[DVec3],
+        radius: &[f64],
+        kept: impl Fn(usize) -> bool + Sync,
+        build: u64,
+        skin: f64,
+    ) {
+        use rayon::prelude::*;
+        self.near.resize(pos.len(), false);
+        self.near.par_iter_mut().enumerate().for_each(|(p, near)| {
+            *near = kept(p) || walls.iter().any(|w| w.within(pos[p], radius[p], skin));
+        });
+        self.build = build;
+        self.margin = skin;
+        self.shapes = walls.iter().map(|w| w.shape).collect();
+        self.offsets = walls.iter().map(Wall::normal_offset).collect();
+        self.valid = true;
+    }
+
+    /// Marks particle `p` as a candidate until the next refresh (after it wrapped).
+    pub fn mark(&mut self, p: usize) {
+        if let Some(near) = self.near.get_mut(p) {
+            *near = true;
+        }
+    }
+
+    /// The flags, one per particle.
+    pub fn near(&self) -> &[bool] {
+        &self.near
+    }
+
+    /// Number of candidates.
+    pub fn count(&self) -> usize {
+        self.near.iter().filter(|&&b| b).count()
+    }
 }
 
 /// What one particle–wall contact keeps from the last force evaluation (kept small: there is
