@@ -251,6 +251,12 @@ impl M4 {
         let pick = |k: usize| f64::from_bits((a[k].to_bits() & m[k]) | (b[k].to_bits() & !m[k]));
         F4([pick(0), pick(1), pick(2), pick(3)])
     }
+    /// True when the condition holds in some lane.
+    #[inline(always)]
+    fn any(self) -> bool {
+        let m = self.0;
+        (m[0] | m[1] | m[2] | m[3]) != 0
+    }
     /// The conditions as booleans.
     #[inline(always)]
     fn bools(self) -> [bool; 4] {
@@ -331,11 +337,18 @@ fn lanes<const FRICTION: bool>(law: &Law, dt: f64, inp: &BatchIn, out: &mut Batc
         let limit = mu * fn_mag;
         let t2 = (tx * tx) + (ty * ty) + (tz * tz);
         let sliding = t2.gt(limit * limit);
-        let cut = limit / t2.sqrt();
-        let (cx, cy, cz) = (tx * cut, ty * cut, tz * cut);
-        let (ftx, fty, ftz) = (sliding.select(cx, tx), sliding.select(cy, ty), sliding.select(cz, tz));
-        let (ssx, ssy, ssz) = (-(cx + gamma_t * vtx) / kt, -(cy + gamma_t * vty) / kt, -(cz + gamma_t * vtz) / kt);
-        let (nsx, nsy, nsz) = (sliding.select(ssx, spx), sliding.select(ssy, spy), sliding.select(ssz, spz));
+        // The cut costs a square root and four divisions per lane, the most of the law's time
+        // (they share one divider): only groups with a sliding lane compute it, the others
+        // take the trial force and spring (the same bits as selecting them lane by lane).
+        let ((ftx, fty, ftz), (nsx, nsy, nsz)) = if sliding.any() {
+            let cut = limit / t2.sqrt();
+            let (cx, cy, cz) = (tx * cut, ty * cut, tz * cut);
+            let ft = (sliding.select(cx, tx), sliding.select(cy, ty), sliding.select(cz, tz));
+            let (ssx, ssy, ssz) = (-(cx + gamma_t * vtx) / kt, -(cy + gamma_t * vty) / kt, -(cz + gamma_t * vtz) / kt);
+            (ft, (sliding.select(ssx, spx), sliding.select(ssy, spy), sliding.select(ssz, spz)))
+        } else {
+            ((tx, ty, tz), (spx, spy, spz))
+        };
         // torques: −lever n × f_t
         let (cxx, cxy, cxz) = (ny * ftz - fty * nz, nz * ftx - ftz * nx, nx * fty - ftx * ny);
         let (mli, mlj) = (-lever_i, -lever_j);
@@ -389,7 +402,9 @@ mod tests {
 
     /// Random touching contacts: overlaps up to 5 % of the radii, velocities up to 0.5 m/s or
     /// 0.1 mm/s, spins up to 500 or 0.1 1/s, springs zero (fresh contacts), small (sticking) or large (sliding).
-    fn random_batch(rng: &mut Rng) -> (BatchIn, Vec<Case>) {
+    /// Lanes with `fast(l)` false mostly stick: a batch of them has whole groups of four lanes
+    /// without a sliding one, which skip the Coulomb cut.
+    fn random_batch(rng: &mut Rng, fast: impl Fn(usize) -> bool) -> (BatchIn, Vec<Case>) {
         let mut b = BatchIn { len: BATCH - 3, ..Default::default() };
         let mut cases = Vec::new();
         for l in 0..b.len {
@@ -397,7 +412,7 @@ mod tests {
             let dir = v3(rng, 1.0).normalize();
             let r = dir * ((ai + aj) * (1.0 - 0.05 * rng.uniform()));
             // Fast lanes mostly slide, slow ones mostly stick.
-            let (v, w) = if l % 2 == 0 { (0.5, 500.0) } else { (1e-4, 0.1) };
+            let (v, w) = if fast(l) { (0.5, 500.0) } else { (1e-4, 0.1) };
             let (vi, vj, wi, wj) = (v3(rng, v), v3(rng, v), v3(rng, w), v3(rng, w));
             let spring = match l % 3 {
                 0 => DVec3::ZERO,
@@ -423,9 +438,14 @@ mod tests {
     fn assert_matches_scalar_law(law: &Law, dispatched: bool) {
         let mut rng = Rng::seed_from(7);
         let dt = 8e-6;
-        let mut sliding = 0;
-        for _ in 0..20 {
-            let (inp, cases) = random_batch(&mut rng);
+        let (mut sliding, mut quiet_groups) = (0, 0);
+        for round in 0..20 {
+            // Fast and slow lanes alternate, or (every fourth batch) the first half is all slow.
+            let (inp, cases) = if round % 4 == 3 {
+                random_batch(&mut rng, |l| l >= BATCH / 2 && l % 2 == 0)
+            } else {
+                random_batch(&mut rng, |l| l % 2 == 0)
+            };
             let mut out = BatchOut::default();
             if dispatched {
                 evaluate(law, dt, &inp, &mut out);
@@ -461,9 +481,13 @@ mod tests {
                 assert_eq!(out.sliding[l], c.sliding, "lane {l}");
                 sliding += c.sliding as usize;
             }
+            quiet_groups += out.sliding[..inp.len].chunks(4).filter(|g| g.iter().all(|s| !s)).count();
         }
         if law.has_friction() {
             assert!(sliding > 120 && sliding < 1100, "both regimes covered: {sliding} sliding of 1220");
+        }
+        if law.tangential.mu >= 0.5 {
+            assert!(quiet_groups >= 10, "groups of four without a sliding lane: {quiet_groups}");
         }
     }
 
