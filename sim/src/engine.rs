@@ -18,12 +18,13 @@ use rayon::prelude::*;
 use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::batch::{self, BATCH, BatchIn, BatchOut};
 use crate::contact::{Geometry, Law, SpinSprings, contact_velocity, energy, reduced_radius};
+use crate::drift::{BlockProps, Drift, DriftBlock};
 use crate::neighbor::{
     FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, OWNER_BLOCK, PairList, PairOut, shift_vectors, spatial_order,
 };
 use crate::rng::Rng;
 use crate::state::{Kind, Particles, reorder_strided};
-use crate::walls::{Motion, Wall, WallCandidates, WallContact, WallOut};
+use crate::walls::{Wall, WallCandidates, WallContact, WallOut};
 
 /// The particles are put into a spatial (row-of-cells) order at the start of every step whose number
 /// is a multiple of this (as LAMMPS `atom_modify sort`, whose default is also 1000 steps): a
@@ -71,6 +72,9 @@ pub struct Simulation {
     pub timers: StepTimers,
     /// Results of the cross pairs within a force evaluation (scratch, kept to reuse its memory).
     cross: Vec<CrossResult>,
+    /// The first half of the next step, already done for every particle by the last force
+    /// evaluation (`steps`): what its blocks reported, for `finish_drift`.
+    drifted: Option<Vec<DriftBlock>>,
     forces_valid: bool,
 }
 
@@ -113,17 +117,6 @@ fn block_sum<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
     const BLOCK: usize = 4096;
     let partial: Vec<f64> = items.par_chunks(BLOCK).map(|c| c.iter().map(&f).sum::<f64>()).collect();
     partial.iter().sum()
-}
-
-/// What one block of particles reports from `kick_drift`.
-#[derive(Debug, Default)]
-struct DriftBlock {
-    /// Work of gravity over the drift [J].
-    work_gravity: f64,
-    /// Some particle moved more than half the skin since the last build.
-    moved_far: bool,
-    /// Free particles that wrapped across the periodic box, with the box edges they moved by.
-    box_wraps: Vec<(usize, [i8; 3])>,
 }
 
 /// Accumulated wall-clock time per phase of the step [s].
@@ -177,6 +170,7 @@ impl Simulation {
             speed_cap: None,
             timers: StepTimers::default(),
             cross: Vec::new(),
+            drifted: None,
             forces_valid: false,
         }
     }
@@ -273,23 +267,46 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) {
+        self.step_fused(false);
+    }
+
+    /// Advances `n` time steps, the same bits as `n` calls of `step`; nothing may look at the
+    /// state in between. Each step's force evaluation then also does the first half of the
+    /// next step (half kick, drift, rebuild check) block by block while the block's data are in
+    /// cache, instead of a pass of its own over every particle (except before a step that
+    /// sorts the particles, and while speeds are capped, which must come between the two).
+    pub fn steps(&mut self, n: u64) {
+        for k in 0..n {
+            let fuse = k + 1 < n && !(self.step + 1).is_multiple_of(SORT_EVERY_STEPS) && self.speed_cap.is_none();
+            self.step_fused(fuse);
+        }
+    }
+
+    /// One step; with `fuse_next`, its force evaluation also does the first half of the next.
+    fn step_fused(&mut self, fuse_next: bool) {
         let secs = |a: Instant, b: Instant| (b - a).as_secs_f64();
         if self.step.is_multiple_of(SORT_EVERY_STEPS) {
+            assert!(self.drifted.is_none(), "a sort must come before the step's drift");
             let t = Instant::now();
             self.sort_spatially();
             let dt = t.elapsed().as_secs_f64();
             self.timers.neighbor += dt;
         }
-        self.ensure_forces();
         let h = 0.5 * self.dt;
+        if self.drifted.is_none() {
+            self.ensure_forces();
+        }
         let t0 = Instant::now();
-        let moved_far = self.kick_drift(h);
+        let moved_far = match self.drifted.take() {
+            Some(blocks) => self.finish_drift(blocks),
+            None => self.kick_drift(h),
+        };
         let t1 = Instant::now();
         if moved_far {
             self.rebuild_pairs();
         }
         let t2 = Instant::now();
-        self.evaluate_forces(self.dt, Some(h));
+        self.drifted = self.evaluate(self.dt, Some(h), fuse_next);
         if let Some(cap) = self.speed_cap {
             self.audit.dissipated += cap_speeds(&mut self.particles, cap);
         }
@@ -317,87 +334,51 @@ impl Simulation {
         particles + pairs + walls
     }
 
-    /// One pass over the particles: the first half kick (v += F/m h, ω += τ/I h for free
-    /// particles), the work of gravity over the drift (Σ m g·v dt with the kicked velocities,
-    /// exactly −ΔPE of the drift), the drift x += v dt with the periodic wrap (glued particles
-    /// move rigidly with their wall, rotating walls by an exact rotation) and the rebuild check;
-    /// then the walls advance and particles wrap across sector faces. Returns true when some
-    /// particle moved more than half the skin since the last build (or the list is not built).
+    /// One pass over the particles in blocks of `OWNER_BLOCK` (`drift::Drift::block`): the
+    /// first half kick (v += F/m h, ω += τ/I h for free particles), the work of gravity over
+    /// the drift (Σ m g·v dt with the kicked velocities, exactly −ΔPE of the drift), the drift
+    /// x += v dt with the periodic wrap (glued particles move rigidly with their wall, rotating
+    /// walls by an exact rotation) and the rebuild check; then `finish_drift`. Returns true
+    /// when some particle moved more than half the skin since the last build (or the list is
+    /// not built).
     fn kick_drift(&mut self, h: f64) -> bool {
-        const BLOCK: usize = 4096;
-        let dt = self.dt;
-        let gravity = self.gravity;
-        let walls = &self.walls;
-        let pbc = self.pbc;
-        // Rotation of each wall's material over this step (cos, sin of Ω dt).
-        let turn: Vec<(f64, f64)> = walls
-            .iter()
-            .map(|w| match w.motion {
-                Motion::RotateZ { omega, .. } => ((omega * dt).cos(), (omega * dt).sin()),
-                Motion::Translate { .. } => (1.0, 0.0),
-            })
-            .collect();
         let (reference, limit2) = self.pairs.displacement_reference();
         let n = self.particles.len();
+        let reference = if reference.len() == n { reference } else { &[][..] };
+        let drift = Drift::new(self.dt, h, self.gravity, &self.walls, self.pbc, reference, limit2);
         let Particles { pos, vel, omega, force, torque, mass, inv_mass, inv_inertia, kind, .. } = &mut self.particles;
         let (force, torque, mass, inv_mass, inv_inertia, kind) =
             (&*force, &*torque, &*mass, &*inv_mass, &*inv_inertia, &*kind);
-        // Each block reads its own sub-slices (no bounds checks, no pointers reloaded per
-        // particle); without a reference (the list is not built) no displacement is checked.
-        let has_reference = reference.len() == n;
         let blocks: Vec<DriftBlock> = pos
-            .par_chunks_mut(BLOCK)
-            .zip(vel.par_chunks_mut(BLOCK))
-            .zip(omega.par_chunks_mut(BLOCK))
+            .par_chunks_mut(OWNER_BLOCK)
+            .zip(vel.par_chunks_mut(OWNER_BLOCK))
+            .zip(omega.par_chunks_mut(OWNER_BLOCK))
             .enumerate()
             .map(|(b, ((xs, vs), ws))| {
-                let mut out = DriftBlock::default();
-                let r = b * BLOCK..b * BLOCK + xs.len();
-                let (fs, ts, ms) = (&force[r.clone()], &torque[r.clone()], &mass[r.clone()]);
-                let (ims, iis, ks) = (&inv_mass[r.clone()], &inv_inertia[r.clone()], &kind[r.clone()]);
-                let refs = if has_reference { &reference[r.clone()] } else { &[][..] };
-                let parts = xs.iter_mut().zip(vs.iter_mut()).zip(ws.iter_mut());
-                let props = fs.iter().zip(ts).zip(ms.iter().zip(ims).zip(iis.iter().zip(ks)));
-                for (l, (((x, v), w), ((f, t), ((m, &im), (ii, k))))) in parts.zip(props).enumerate() {
-                    if im != 0.0 {
-                        *v += *f * (im * h);
-                        *w += *t * (ii * h);
-                        out.work_gravity += m * gravity.dot(*v) * dt;
-                    }
-                    let moved = match *k {
-                        Kind::Glued(k) => {
-                            let wall = &walls[k as usize];
-                            *x = match wall.motion {
-                                Motion::Translate { velocity } => *x + velocity * dt,
-                                Motion::RotateZ { .. } if wall.velocity_at(*x) != DVec3::ZERO => {
-                                    let (c, s) = turn[k as usize];
-                                    DVec3::new(c * x.x - s * x.y, s * x.x + c * x.y, x.z)
-                                }
-                                Motion::RotateZ { .. } => *x,
-                            };
-                            *v = wall.velocity_at(*x);
-                            *w = wall.spin_at(*x);
-                            *x
-                        }
-                        _ => {
-                            let moved = *x + *v * dt;
-                            *x = pbc.wrap(moved);
-                            if *x != moved {
-                                let sign = |a: f64, b: f64| (b > a) as i8 - (b < a) as i8;
-                                let i = r.start + l;
-                                out.box_wraps.push((i, [sign(moved.x, x.x), sign(moved.y, x.y), sign(moved.z, x.z)]));
-                            }
-                            moved
-                        }
-                    };
-                    if let Some(r) = refs.get(l) {
-                        out.moved_far |= (moved - *r).length_squared() > limit2;
-                    }
-                }
-                out
+                let r = b * OWNER_BLOCK..b * OWNER_BLOCK + xs.len();
+                let props = BlockProps {
+                    force: &force[r.clone()],
+                    torque: &torque[r.clone()],
+                    mass: &mass[r.clone()],
+                    inv_mass: &inv_mass[r.clone()],
+                    inv_inertia: &inv_inertia[r.clone()],
+                    kind: &kind[r.clone()],
+                };
+                drift.block(r.start, xs, vs, ws, props)
             })
             .collect();
-        let mut moved_far = reference.len() != n;
+        let unbuilt = self.pairs.displacement_reference().0.len() != n;
+        self.finish_drift(blocks) || unbuilt
+    }
+
+    /// What follows the particles' drift: the work of gravity into the audit (block by block,
+    /// in slot order), the pair list told of the periodic wraps, the walls advanced, the
+    /// particles wrapped across sector faces, the time advanced. Returns whether some particle
+    /// moved more than half the skin since the last build.
+    fn finish_drift(&mut self, blocks: Vec<DriftBlock>) -> bool {
+        let dt = self.dt;
+        let pbc = self.pbc;
+        let mut moved_far = false;
         for block in blocks {
             self.audit.work_gravity += block.work_gravity;
             moved_far |= block.moved_far;
@@ -463,6 +444,16 @@ impl Simulation {
     /// pairs in ascending j, its walls, whatever the split; the energy audit is summed per block,
     /// in slot order, then in block order: the result is the same for any thread count.
     pub fn evaluate_forces(&mut self, spring_dt: f64, kick: Option<f64>) {
+        let drifted = self.evaluate(spring_dt, kick, false);
+        debug_assert!(drifted.is_none());
+    }
+
+    /// `evaluate_forces`; with `fuse_next` (and a kick), each block then also takes the first
+    /// half of the next step (`drift::Drift::block`) after its second half kick: returns what
+    /// the blocks reported, in block order, for `finish_drift`. A block's positions are no
+    /// longer read by then: its particles' pairs all have owners in it or in earlier blocks
+    /// of the range (partners have higher slots), and the cross pairs were evaluated first.
+    fn evaluate(&mut self, spring_dt: f64, kick: Option<f64>, fuse_next: bool) -> Option<Vec<DriftBlock>> {
         assert_eq!(
             self.pairs.ranges.bounds.last().copied(),
             Some(self.particles.len()),
@@ -476,11 +467,17 @@ impl Simulation {
         let near_wall = self.wall_candidates.near();
         let walls = &self.walls;
         let gravity = self.gravity;
-        let Particles { pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, .. } = &mut self.particles;
-        let (pos, radius, mass, inv_mass, inv_inertia) = (&*pos, &*radius, &*mass, &*inv_mass, &*inv_inertia);
+        let Particles { pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, kind, .. } =
+            &mut self.particles;
+        let (radius, mass, inv_mass, inv_inertia, kind) = (&*radius, &*mass, &*inv_mass, &*inv_inertia, &*kind);
         let any_prescribed = inv_mass.contains(&0.0);
-        let PairList { row, j: jj, image, shift, spring, spin, flags, results, ranges, .. } = &mut self.pairs;
+        let limit2 = self.pairs.displacement_reference().1;
+        let PairList { row, j: jj, image, shift, spring, spin, flags, results, ranges, ref_pos, .. } = &mut self.pairs;
         let (row, jj, image, shift, ranges) = (&*row, &*jj, &*image, &*shift, &*ranges);
+        let drift = match kick {
+            Some(h) if fuse_next => Some(Drift::new(self.dt, h, gravity, walls, self.pbc, ref_pos, limit2)),
+            _ => None,
+        };
         let list = ListView { j: jj, image, shift };
         let bounds = &ranges.bounds;
         let slot_bounds: Vec<usize> = bounds.iter().map(|&a| row[a] as usize).collect();
@@ -490,7 +487,7 @@ impl Simulation {
 
         // Phase 1: the cross pairs.
         if ranges.cross_count() > 0 {
-            let state = StateView { any_prescribed, pos, vel, omega, base: 0, radius, inv_mass };
+            let state = StateView { any_prescribed, pos: &*pos, vel, omega, base: 0, radius, inv_mass };
             let slots = &ranges.chunk_slots;
             let parts: Vec<_> = split_rows(spring, slots)
                 .into_iter()
@@ -550,7 +547,7 @@ impl Simulation {
         let wall_bounds: Vec<usize> = bounds.iter().map(|&a| a * stride).collect();
         let parts: Vec<_> = split_rows(force, bounds)
             .into_iter()
-            .zip(split_rows(torque, bounds))
+            .zip(split_rows(torque, bounds).into_iter().zip(split_rows(pos, bounds)))
             .zip(split_rows(vel, bounds).into_iter().zip(split_rows(omega, bounds)))
             .zip(
                 split_rows(&mut self.wall_springs, &wall_bounds)
@@ -566,13 +563,13 @@ impl Simulation {
             )
             .enumerate()
             .collect();
-        let audit: Vec<Vec<[f64; 2]>> = parts
+        let ranges_out: Vec<(Vec<[f64; 2]>, Vec<DriftBlock>)> = parts
             .into_par_iter()
             .map(
                 |(
                     r,
                     (
-                        ((((force, torque), (vel, omega)), (wsprings, wouts)), wspins),
+                        ((((force, (torque, pos)), (vel, omega)), (wsprings, wouts)), wspins),
                         ((springs, spins), (flags, results)),
                     ),
                 )| {
@@ -600,11 +597,20 @@ impl Simulation {
                         first: s,
                     };
                     let mut audits = Vec::with_capacity((e - s).div_ceil(OWNER_BLOCK));
+                    let mut drifts =
+                        Vec::with_capacity(if drift.is_some() { (e - s).div_ceil(OWNER_BLOCK) } else { 0 });
                     for b0 in (s..e).step_by(OWNER_BLOCK) {
                         let b1 = (b0 + OWNER_BLOCK).min(e);
                         let mut audit = BlockAudit::default();
-                        let state =
-                            StateView { any_prescribed, pos, vel: &*vel, omega: &*omega, base: s, radius, inv_mass };
+                        let state = StateView {
+                            any_prescribed,
+                            pos: &*pos,
+                            vel: &*vel,
+                            omega: &*omega,
+                            base: s,
+                            radius,
+                            inv_mass,
+                        };
                         PENDING.with_borrow_mut(|pending| {
                             pending.inp.len = 0;
                             for a in b0..b1 {
@@ -675,18 +681,32 @@ impl Simulation {
                                 }
                             }
                         }
+                        if let Some(d) = &drift {
+                            let props = BlockProps {
+                                force: &blk.force[l0..l1],
+                                torque: &blk.torque[l0..l1],
+                                mass: &mass[b0..b1],
+                                inv_mass: &inv_mass[b0..b1],
+                                inv_inertia: &inv_inertia[b0..b1],
+                                kind: &kind[b0..b1],
+                            };
+                            let (xs, vs, ws) = (&mut pos[l0..l1], &mut vel[l0..l1], &mut omega[l0..l1]);
+                            drifts.push(d.block(b0, xs, vs, ws, props));
+                        }
                         audits.push([audit.dissipated + audit.dropped, audit.work]);
                     }
-                    audits
+                    (audits, drifts)
                 },
             )
             .collect();
+
         if spring_dt > 0.0 {
-            let (d, w) = audit.iter().flatten().fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
+            let (d, w) = ranges_out.iter().flat_map(|r| &r.0).fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
             self.audit.dissipated += d;
             self.audit.work_walls += w;
         }
         self.forces_valid = true;
+        drift.is_some().then(|| ranges_out.into_iter().flat_map(|r| r.1).collect())
     }
 
     /// Recomputes which particles may touch a wall when the flags are stale (a new pair-list
@@ -810,7 +830,7 @@ impl Simulation {
 }
 
 /// The particle state a force evaluation reads (while it writes forces and torques).
-/// Velocities and spins may be one range's slice only, holding slots from `base`.
+/// Positions, velocities and spins may be one range's slice only, holding slots from `base`.
 #[derive(Debug, Clone, Copy)]
 struct StateView<'a> {
     /// Some particle is glued or fixed (pairs may then take work from a prescribed partner).
@@ -825,6 +845,11 @@ struct StateView<'a> {
 }
 
 impl StateView<'_> {
+    #[inline(always)]
+    fn pos(&self, i: usize) -> DVec3 {
+        self.pos[i - self.base]
+    }
+
     #[inline(always)]
     fn vel(&self, i: usize) -> DVec3 {
         self.vel[i - self.base]
@@ -856,7 +881,7 @@ struct Owner {
 impl Owner {
     #[inline(always)]
     fn of(p: &StateView<'_>, i: usize) -> Self {
-        Self { i, x: p.pos[i], a: p.radius[i], v: p.vel(i), w: p.omega(i) }
+        Self { i, x: p.pos(i), a: p.radius[i], v: p.vel(i), w: p.omega(i) }
     }
 }
 
@@ -943,7 +968,7 @@ fn wall_contacts(
     dt: f64,
 ) -> [f64; 2] {
     let mut audit = [0.0; 2];
-    let (x, radius) = (p.pos[a], p.radius[a]);
+    let (x, radius) = (p.pos(a), p.radius[a]);
     for (w, wall) in walls.iter().enumerate() {
         match wall.geometry(x, radius) {
             None => {
@@ -990,7 +1015,7 @@ fn wall_touching(
     t: &mut DVec3,
     dt: f64,
 ) -> [f64; 2] {
-    let cp = p.pos[a] - g.lever_i * g.n;
+    let cp = p.pos(a) - g.lever_i * g.n;
     let v_wall = wall.velocity_at(cp);
     let v_ij = contact_velocity(g, p.vel(a), v_wall, p.omega(a), DVec3::ZERO);
     let (r, dissipated) = law.evaluate_with_energy(g, v_ij, *ws, dt);
@@ -1170,8 +1195,8 @@ impl PendingPairs {
         let kl = k - blk.first_pair;
         let i = owner.i;
         let x_j = match (SEP, image, &frame.sector) {
-            (SEP_GENERAL, m, Some(sec)) if m != 0 => sec.rotate(p.pos[j], m as i32),
-            _ => p.pos[j],
+            (SEP_GENERAL, m, Some(sec)) if m != 0 => sec.rotate(p.pos(j), m as i32),
+            _ => p.pos(j),
         };
         let r = match SEP {
             SEP_PLAIN => owner.x - x_j,

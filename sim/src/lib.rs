@@ -6,6 +6,7 @@ pub mod branch;
 pub mod checks;
 pub mod config;
 pub mod contact;
+pub mod drift;
 pub mod engine;
 pub mod neighbor;
 pub mod output;

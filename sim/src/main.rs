@@ -118,6 +118,11 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long, value_name = "N")]
         threads: Option<usize>,
+        /// Step one step at a time, each with its own pass for the first half kick and drift,
+        /// instead of in stretches of 100 steps with those fused into the previous step's force
+        /// evaluation as runs do (the same bits; for measuring what the fusion gains).
+        #[arg(long)]
+        unfused: bool,
     },
     /// Continue a killed, stopped or finished run from the last checkpoint of its log into a
     /// new log that names it as parent; the trajectory is bit-identical to an uninterrupted run.
@@ -181,8 +186,8 @@ fn real_main() -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Some(Command::Bench { scene, preset, from, steps, warmup, threads }) => {
-            bench(scene.as_ref(), preset.as_deref(), from.as_ref(), steps, warmup, threads)
+        Some(Command::Bench { scene, preset, from, steps, warmup, threads, unfused }) => {
+            bench(scene.as_ref(), preset.as_deref(), from.as_ref(), steps, warmup, threads, unfused)
         }
         Some(Command::Resume { log, out, force, quiet, threads }) => run_scene(RunArgs {
             scene: None,
@@ -328,6 +333,7 @@ fn bench(
     steps: u64,
     warmup: u64,
     threads: Option<usize>,
+    unfused: bool,
 ) -> anyhow::Result<ExitCode> {
     if let Some(t) = threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
@@ -350,17 +356,30 @@ fn bench(
         );
     }
     sim.ensure_forces();
-    for _ in 0..warmup {
-        sim.step();
-    }
+    // Stretches of steps between looks at the state, as the run loop's (at most 200 steps
+    // between its checks); contacts are counted at the end of each.
+    const STRETCH: u64 = 100;
+    let advance = |sim: &mut shearcell_sim::Simulation, n: u64| {
+        if unfused {
+            (0..n).for_each(|_| sim.step());
+        } else {
+            sim.steps(n);
+        }
+    };
+    advance(&mut sim, warmup);
     sim.timers = Default::default();
     let builds0 = sim.pairs.builds;
-    let mut contacts = 0u64;
+    let (mut contacts, mut samples, mut done) = (0u64, 0u64, 0u64);
     let started = std::time::Instant::now();
-    for _ in 0..steps {
-        sim.step();
+    while done < steps {
+        let n = STRETCH.min(steps - done);
+        advance(&mut sim, n);
+        done += n;
         contacts += sim.contact_count() as u64;
+        samples += 1;
     }
+    // Contacts per step (the mean of the samples) times the steps.
+    let contacts = contacts * steps / samples.max(1);
     let wall = started.elapsed().as_secs_f64();
     let t = sim.timers;
     let stepping = t.integration + t.neighbor + t.forces;
@@ -368,11 +387,14 @@ fn bench(
     let pct = |x: f64| 100.0 * x / stepping;
     println!("scene                      {} ({} particles, dt = {:.3e} s)", spec.name, sim.particles.len(), sim.dt);
     println!("threads                    {}", rayon::current_num_threads());
-    println!("steps                      {steps} timed after {warmup} warm-up");
+    println!(
+        "steps                      {steps} timed after {warmup} warm-up ({})",
+        if unfused { "one at a time" } else { "in stretches of 100, first half kick and drift fused" }
+    );
     println!("wall time of the steps [s] {stepping:.3}  (loop incl. contact counting {wall:.3})");
     println!("particle-steps per second  {:.4e}", n * steps as f64 / stepping);
     println!(
-        "contacts per step          {:.1} ({:.2} per particle)",
+        "contacts per step          {:.1} ({:.2} per particle; sampled every 100 steps)",
         contacts as f64 / steps as f64,
         contacts as f64 / steps as f64 / n
     );
@@ -393,7 +415,7 @@ fn bench(
     );
     println!("memory per particle [B]    {:.0}", sim.memory_bytes() as f64 / n);
     println!(
-        "time split [%]             forces {:.1} (with the second half kick), neighbor {:.1} (rebuilds and sorts), integration {:.1} (first half kick, drift, rebuild check), output 0 (none in bench)",
+        "time split [%]             forces {:.1} (with the second half kick, and the next step's first half kick and drift where fused), neighbor {:.1} (rebuilds and sorts), integration {:.1} (first half kick and drift where not fused; walls, wraps), output 0 (none in bench)",
         pct(t.forces),
         pct(t.neighbor),
         pct(t.integration),

@@ -52,7 +52,7 @@ pub struct PairList {
     /// parallel (set with the index at each build).
     pub ranges: Ranges,
     /// Positions at the last build.
-    ref_pos: Vec<DVec3>,
+    pub(crate) ref_pos: Vec<DVec3>,
     /// Skin [m].
     pub skin: f64,
     /// Number of builds so far.

@@ -51,6 +51,12 @@ fn due(every: u64, step: u64) -> bool {
     every != 0 && step.is_multiple_of(every)
 }
 
+/// The first step after `step` that is a multiple of one of `cadences` (0 = none), at most
+/// `last`: the run loop steps to it without looking at the state in between.
+fn next_look(step: u64, last: u64, cadences: &[u64]) -> u64 {
+    cadences.iter().filter(|&&c| c != 0).map(|&c| (step / c + 1) * c).fold(last, u64::min)
+}
+
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     /// Stop after this step (absolute step count).
@@ -187,9 +193,23 @@ impl Runner {
         };
         let bar = progress_bar(opts, last.saturating_sub(stage_first), sim.particles.len());
         let mut end = StageEnd { reason: v1::StopReason::EndTime, detail: String::new() };
+        // The blow-up check: with the diagnostics and at least every 200 steps; every step when
+        // the diagnostics are off (then no stretch is longer than a step, nothing is fused).
+        let check_every = schedule.diagnostics.clamp(1, 200);
+        let settle_every = match until {
+            Until::Settled { check_every, .. } => check_every.max(1),
+            Until::Step(_) => 0,
+        };
+        let cadences =
+            [check_every, schedule.states, schedule.contacts, schedule.checkpoint, schedule.diagnostics, settle_every];
         while sim.step < last {
-            sim.step();
-            let check_now = due(schedule.diagnostics.clamp(1, 200), sim.step);
+            // Every check below is due only at a multiple of its cadence: step to the next one
+            // in one stretch (the first half of each step fused into the previous one's force
+            // evaluation; the same bits as single steps). Signals are seen at its end, at most
+            // 200 steps later.
+            let before = sim.step;
+            sim.steps(next_look(sim.step, last, &cadences) - sim.step);
+            let check_now = due(check_every, sim.step);
             if check_now && let Some(why) = blow_up(sim, opts.max_overlap_ratio) {
                 end = StageEnd {
                     reason: v1::StopReason::BlowUp,
@@ -201,7 +221,7 @@ impl Runner {
                 self.last_good_checkpoint = sim.step;
             }
             if let Some(bar) = &bar
-                && sim.step.is_multiple_of(50)
+                && sim.step / 50 != before / 50
             {
                 bar.set_position(sim.step - stage_first);
                 bar.set_message(format!("{} t = {:.4} s", opts.phase, sim.time));

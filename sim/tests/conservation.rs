@@ -245,3 +245,37 @@ fn pair_shifts_follow_particles_through_periodic_wraps() {
     assert!(sim.pairs.builds > 5, "{} builds", sim.pairs.builds);
     assert_ne!(start, sim.particles.pos);
 }
+
+/// `steps(n)` fuses each step's first half kick and drift into the previous step's force
+/// evaluation; it must give the same bits as `n` calls of `step`, for any thread count and
+/// however a run is cut into stretches, across the particle sort at step 1000 and through
+/// pair-list rebuilds and periodic wraps (state, time, walls and the energy audit).
+#[test]
+fn fused_steps_equal_single_steps() {
+    let bits = |s: &Simulation| {
+        let mut b = state_bits(s);
+        b.extend(
+            [s.time, s.audit.work_gravity, s.audit.work_walls, s.audit.dissipated, s.walls[0].displacement.x]
+                .map(f64::to_bits),
+        );
+        b.push(s.step);
+        b
+    };
+    let mut single = sheared_bed();
+    for _ in 0..1100 {
+        single.step();
+    }
+    assert!(single.pairs.builds > 3, "rebuilds: {}", single.pairs.builds);
+    let want = bits(&single);
+    for (threads, stretches) in [(1, vec![1100]), (3, vec![7, 500, 1, 592]), (2, vec![999, 101])] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let got = pool.install(|| {
+            let mut sim = sheared_bed();
+            for n in &stretches {
+                sim.steps(*n);
+            }
+            bits(&sim)
+        });
+        assert!(got == want, "{threads} threads, stretches {stretches:?}: differs from single steps");
+    }
+}

@@ -184,14 +184,17 @@ fn no_springs_are_written_while_frictionless() {
 /// Issue 7: the step gives the same bits for any thread count on the split-bottom cell, with
 /// its sector faces, glued particles on the rotating bottom, friction and contacts across the
 /// ranges the force evaluation splits the particles into (one per worker, so 1 to 4 threads
-/// are 1 to 4 different splits, whose cross pairs are evaluated apart and summed in place).
+/// are 1 to 4 different splits, whose cross pairs are evaluated apart and summed in place), and
+/// the same when the steps run fused (`Simulation::steps`).
 #[test]
 fn split_bottom_step_is_bit_identical_for_any_thread_count() {
     use shearcell_sim::rng::Rng;
     let text = TINY.replace("particles = 300", "particles = 1200");
     let spec = parse_scene(&text, "tiny.toml", Path::new(".")).unwrap();
     let sb = spec.split_bottom.clone().unwrap();
-    let run = |threads: usize| {
+    // `fused`: the 400 steps as one `steps(400)`, each step's first half kick and drift fused
+    // into the previous force evaluation (the same bits as single steps).
+    let run_with = |threads: usize, fused: bool| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut sim = scene::build(&spec).unwrap().sim;
@@ -208,7 +211,10 @@ fn split_bottom_step_is_bit_identical_for_any_thread_count() {
             split_bottom::set_rotation(&mut sim.walls, 40.0 * sb.omega());
             sim.sync_glued();
             let (mut cross, mut glued_contacts) = (0, 0);
-            for _ in 0..400 {
+            if fused {
+                sim.steps(400);
+            }
+            for _ in 0..if fused { 0 } else { 400 } {
                 sim.step();
                 cross = cross.max(sim.pairs.ranges.cross_count());
                 glued_contacts = glued_contacts.max(
@@ -227,11 +233,12 @@ fn split_bottom_step_is_bit_identical_for_any_thread_count() {
                         .flat_map(|v| v.to_array().map(f64::to_bits))
                         .collect::<Vec<_>>()
                 })
-                .chain([sim.audit.dissipated.to_bits(), sim.audit.work_walls.to_bits()])
+                .chain([sim.audit.dissipated, sim.audit.work_walls, sim.audit.work_gravity, sim.time].map(f64::to_bits))
                 .collect();
             (bits, cross, touching, images, glued_contacts)
         })
     };
+    let run = |threads: usize| run_with(threads, false);
     let (one, cross1, touching, images, glued) = run(1);
     assert_eq!(cross1, 0, "one range has no cross pairs");
     assert!(touching > 300 && images > 0 && glued > 0, "touching {touching}, across faces {images}, glued {glued}");
@@ -241,4 +248,7 @@ fn split_bottom_step_is_bit_identical_for_any_thread_count() {
         assert!(bits == one, "{threads} threads differ from one");
     }
     assert!(run(1).0 == one, "repeated runs differ");
+    for threads in [1, 3] {
+        assert!(run_with(threads, true).0 == one, "fused steps on {threads} threads differ from single steps");
+    }
 }
