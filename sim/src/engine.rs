@@ -266,8 +266,13 @@ impl Simulation {
     }
 
     /// Advances one time step.
+    ///
+    /// Steps run inside the rayon pool (`rayon::scope`): the step's parallel regions are then
+    /// joins of a worker that is already running, not jobs injected from outside, each of which
+    /// cost two thread wake-ups (the pool's workers and then the caller; 0.25–0.45 ms per
+    /// region at 2 threads on this project's VMs, against a 4-ms step).
     pub fn step(&mut self) {
-        self.step_fused(false);
+        rayon::scope(|_| self.step_fused(false));
     }
 
     /// Advances `n` time steps, the same bits as `n` calls of `step`; nothing may look at the
@@ -276,10 +281,12 @@ impl Simulation {
     /// cache, instead of a pass of its own over every particle (except before a step that
     /// sorts the particles, and while speeds are capped, which must come between the two).
     pub fn steps(&mut self, n: u64) {
-        for k in 0..n {
-            let fuse = k + 1 < n && !(self.step + 1).is_multiple_of(SORT_EVERY_STEPS) && self.speed_cap.is_none();
-            self.step_fused(fuse);
-        }
+        rayon::scope(|_| {
+            for k in 0..n {
+                let fuse = k + 1 < n && !(self.step + 1).is_multiple_of(SORT_EVERY_STEPS) && self.speed_cap.is_none();
+                self.step_fused(fuse);
+            }
+        });
     }
 
     /// One step; with `fuse_next`, its force evaluation also does the first half of the next.
