@@ -631,6 +631,9 @@ impl Simulation {
                                     (false, _) => pending.owner_pairs::<SEP_PLAIN>(
                                         &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
                                     ),
+                                    (true, Separation::Plain) => pending.owner_pairs::<SEP_SECTOR>(
+                                        &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
+                                    ),
                                     _ => pending.owner_pairs::<SEP_GENERAL>(
                                         &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
                                     ),
@@ -873,6 +876,9 @@ impl StateView<'_> {
 const SEP_GENERAL: u8 = 0;
 const SEP_PLAIN: u8 = 1;
 const SEP_SHIFTED: u8 = 2;
+/// A sector in a box without periodic axes (the split-bottom cells): images rotated, the
+/// separation the plain difference (the minimum image of such a box changes nothing).
+const SEP_SECTOR: u8 = 3;
 
 /// The owner of the pairs being tested, read once for its whole row.
 #[derive(Debug, Clone, Copy)]
@@ -1161,7 +1167,7 @@ impl PendingPairs {
         let (jj, shift) = (&list.j[slots.clone()], &list.shift[slots.clone()]);
         for (l, (&j, &sh)) in jj.iter().zip(shift).enumerate() {
             let k = first + l;
-            let image = if SEP == SEP_GENERAL { list.image[k] } else { 0 };
+            let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
             let queued = self.push_if_touching::<SEP>(
                 law,
                 frame,
@@ -1184,7 +1190,7 @@ impl PendingPairs {
     /// and gives `None`; a touching one is queued (with `dest`, its cross ordinal in phase 1)
     /// and gives the number of queued pairs. `SEP`: `SEP_PLAIN` and `SEP_SHIFTED` are frames
     /// without a sector (the separation is the plain difference, plus the stored shift);
-    /// `SEP_GENERAL` handles every frame.
+    /// `SEP_SECTOR` a sector in a box without periodic axes; `SEP_GENERAL` handles every frame.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn push_if_touching<const SEP: u8>(
@@ -1202,11 +1208,11 @@ impl PendingPairs {
         let kl = k - blk.first_pair;
         let i = owner.i;
         let x_j = match (SEP, image, &frame.sector) {
-            (SEP_GENERAL, m, Some(sec)) if m != 0 => sec.rotate(p.pos(j), m as i32),
+            (SEP_GENERAL | SEP_SECTOR, m, Some(sec)) if m != 0 => sec.rotate(p.pos(j), m as i32),
             _ => p.pos(j),
         };
         let r = match SEP {
-            SEP_PLAIN => owner.x - x_j,
+            SEP_PLAIN | SEP_SECTOR => owner.x - x_j,
             SEP_SHIFTED => (owner.x - x_j) + frame.shifts[shift as usize],
             _ => frame.separation(owner.x, x_j, shift),
         };
@@ -1229,7 +1235,11 @@ impl PendingPairs {
             *dropped += dissipated;
             return None;
         }
-        let (v_j, w_j) = if SEP == SEP_GENERAL { partner_motion(frame, p, j, image) } else { (p.vel(j), p.omega(j)) };
+        let (v_j, w_j) = if SEP == SEP_GENERAL || SEP == SEP_SECTOR {
+            partner_motion(frame, p, j, image)
+        } else {
+            (p.vel(j), p.omega(j))
+        };
         let (v_i, w_i) = (owner.v, owner.w);
         let spring = blk.springs.get(kl).copied().unwrap_or(DVec3::ZERO);
         let dv = v_i - v_j;
