@@ -337,7 +337,8 @@ impl Simulation {
         let pairs = self.pairs.memory_bytes();
         let walls = self.wall_springs.capacity() * size_of::<DVec3>()
             + self.wall_spin.capacity() * size_of::<SpinSprings>()
-            + self.wall_out.capacity() * size_of::<WallOut>();
+            + self.wall_out.capacity() * size_of::<WallOut>()
+            + self.wall_candidates.memory_bytes();
         particles + pairs + walls
     }
 

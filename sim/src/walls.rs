@@ -235,6 +235,11 @@ impl WallCandidates {
         &self.near
     }
 
+    /// Bytes held (capacities).
+    pub fn memory_bytes(&self) -> usize {
+        self.near.capacity() + (self.shapes.capacity() * std::mem::size_of::<Shape>()) + self.offsets.capacity() * 8
+    }
+
     /// Number of candidates.
     pub fn count(&self) -> usize {
         self.near.iter().filter(|&&b| b).count()
