@@ -1,7 +1,11 @@
 //! The split-bottom cell and its protocol on a tiny cell: events, phases, containment, glued
 //! kinematics, and shearing as a bit-identical branch of the preparation.
 
+mod common;
+
 use std::path::Path;
+
+use common::{TINY_SPLIT_BOTTOM as TINY, fast_sheared_split_bottom};
 
 use shearcell_proto::v1;
 use shearcell_sim::config::{SceneSpec, parse_scene};
@@ -11,35 +15,6 @@ use shearcell_sim::run::{RunOptions, Schedule};
 use shearcell_sim::scene::{self, split_bottom};
 use shearcell_sim::state::Kind;
 use shearcell_sim::{Simulation, snapshot};
-
-/// A 60° half-size cell with 300 free particles, short preparation and shearing.
-const TINY: &str = r#"
-version = 1
-name = "tiny"
-[time]
-dt_over_tc = 0.02
-[output]
-states_every = 0.01
-contacts_every = 0.02
-checkpoint_every = 0.05
-diagnostics_every = 0.005
-[material]
-density = 2000.0
-[contact]
-kn = 100.0
-gamma_n = 0.002
-mu = 0.5
-[split_bottom]
-r_inner = 0.00735
-r_split = 0.0425
-r_outer = 0.055
-sector_deg = 60.0
-rotation_hz = 0.25
-particles = 300
-settle_ke_ratio = 1e-2
-settle_max = 0.15
-shear_time = 0.04
-"#;
 
 fn spec() -> SceneSpec {
     parse_scene(TINY, "tiny.toml", Path::new(".")).unwrap()
@@ -188,28 +163,12 @@ fn no_springs_are_written_while_frictionless() {
 /// the same when the steps run fused (`Simulation::steps`).
 #[test]
 fn split_bottom_step_is_bit_identical_for_any_thread_count() {
-    use shearcell_sim::rng::Rng;
-    let text = TINY.replace("particles = 300", "particles = 1200");
-    let spec = parse_scene(&text, "tiny.toml", Path::new(".")).unwrap();
-    let sb = spec.split_bottom.clone().unwrap();
     // `fused`: the 400 steps as one `steps(400)`, each step's first half kick and drift fused
     // into the previous force evaluation (the same bits as single steps).
     let run_with = |threads: usize, fused: bool| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            let mut sim = scene::build(&spec).unwrap().sim;
-            // Pack the lattice fast: strong gravity and random velocities, then shear it.
-            sim.gravity *= 200.0;
-            let mut rng = Rng::seed_from(11);
-            for i in 0..sim.particles.len() {
-                if sim.particles.kind[i] == Kind::Free {
-                    let v = glam::DVec3::new(rng.normal(), rng.normal(), rng.normal());
-                    sim.particles.vel[i] = 0.3 * v;
-                }
-            }
-            sim.set_friction(0.5);
-            split_bottom::set_rotation(&mut sim.walls, 40.0 * sb.omega());
-            sim.sync_glued();
+            let mut sim = fast_sheared_split_bottom(1200);
             let (mut cross, mut glued_contacts) = (0, 0);
             if fused {
                 sim.steps(400);

@@ -6,16 +6,12 @@
 
 mod common;
 
-use std::path::Path;
-
 use common::*;
 use glam::DVec3;
 use shearcell_sim::Simulation;
 use shearcell_sim::boundary::PeriodicBox;
-use shearcell_sim::config::parse_scene;
 use shearcell_sim::contact::SpinSprings;
 use shearcell_sim::rng::Rng;
-use shearcell_sim::scene::{self, split_bottom};
 use shearcell_sim::state::{Kind, Particles};
 use shearcell_sim::walls::{Motion, Shape, Wall, WallOut};
 
@@ -113,41 +109,7 @@ fn skipped_particles_touch_no_wall_under_a_descending_lid() {
 /// particles on it, inner and outer cylinders, sector faces that particles wrap across.
 #[test]
 fn skipped_particles_touch_no_wall_in_the_sheared_split_bottom_cell() {
-    let text = r#"
-version = 1
-name = "tiny"
-[time]
-dt_over_tc = 0.02
-[material]
-density = 2000.0
-[contact]
-kn = 100.0
-gamma_n = 0.002
-mu = 0.5
-[split_bottom]
-r_inner = 0.00735
-r_split = 0.0425
-r_outer = 0.055
-sector_deg = 60.0
-rotation_hz = 0.25
-particles = 1200
-settle_ke_ratio = 1e-2
-settle_max = 0.15
-shear_time = 0.04
-"#;
-    let spec = parse_scene(text, "tiny.toml", Path::new(".")).unwrap();
-    let sb = spec.split_bottom.clone().unwrap();
-    let mut sim = scene::build(&spec).unwrap().sim;
-    // Pack the lattice fast: strong gravity and random velocities, then shear it.
-    sim.gravity *= 200.0;
-    let mut rng = Rng::seed_from(11);
-    for i in 0..sim.particles.len() {
-        if sim.particles.kind[i] == Kind::Free {
-            sim.particles.vel[i] = 0.3 * DVec3::new(rng.normal(), rng.normal(), rng.normal());
-        }
-    }
-    split_bottom::set_rotation(&mut sim.walls, 40.0 * sb.omega());
-    sim.sync_glued();
+    let mut sim = fast_sheared_split_bottom(1200);
     let (mut most_touching, mut fewest_candidates) = (0, usize::MAX);
     for step in 0..400 {
         sim.step();

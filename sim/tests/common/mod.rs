@@ -111,3 +111,55 @@ pub fn stop_event(log: &std::path::Path) -> (Option<shearcell_proto::v1::RunStop
     }
     (stop, r.summary().complete)
 }
+
+/// A 60° half-size cell with 300 free particles, short preparation and shearing.
+pub const TINY_SPLIT_BOTTOM: &str = r#"
+version = 1
+name = "tiny"
+[time]
+dt_over_tc = 0.02
+[output]
+states_every = 0.01
+contacts_every = 0.02
+checkpoint_every = 0.05
+diagnostics_every = 0.005
+[material]
+density = 2000.0
+[contact]
+kn = 100.0
+gamma_n = 0.002
+mu = 0.5
+[split_bottom]
+r_inner = 0.00735
+r_split = 0.0425
+r_outer = 0.055
+sector_deg = 60.0
+rotation_hz = 0.25
+particles = 300
+settle_ke_ratio = 1e-2
+settle_max = 0.15
+shear_time = 0.04
+"#;
+
+/// The tiny split-bottom cell with `particles` free particles, packed fast (gravity ×200, random
+/// velocities of 0.3 m/s, seed 11) and sheared at 40 times its rotation with μ = 0.5: a dense,
+/// sheared cell with glued particles, cylinders and sector wraps within a few hundred steps.
+pub fn fast_sheared_split_bottom(particles: usize) -> Simulation {
+    use shearcell_sim::rng::Rng;
+    use shearcell_sim::scene::{self, split_bottom};
+    let text = TINY_SPLIT_BOTTOM.replace("particles = 300", &format!("particles = {particles}"));
+    let spec = shearcell_sim::config::parse_scene(&text, "tiny.toml", std::path::Path::new(".")).unwrap();
+    let sb = spec.split_bottom.clone().unwrap();
+    let mut sim = scene::build(&spec).unwrap().sim;
+    sim.gravity *= 200.0;
+    let mut rng = Rng::seed_from(11);
+    for i in 0..sim.particles.len() {
+        if sim.particles.kind[i] == Kind::Free {
+            sim.particles.vel[i] = 0.3 * DVec3::new(rng.normal(), rng.normal(), rng.normal());
+        }
+    }
+    sim.set_friction(0.5);
+    split_bottom::set_rotation(&mut sim.walls, 40.0 * sb.omega());
+    sim.sync_glued();
+    sim
+}
