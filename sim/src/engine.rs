@@ -305,7 +305,10 @@ impl Simulation {
         }
         let t0 = Instant::now();
         let moved_far = match self.drifted.take() {
-            Some(blocks) => self.finish_drift(blocks),
+            Some(blocks) => {
+                let unbuilt = self.pairs.displacement_reference().0.len() != self.particles.len();
+                self.finish_drift(blocks) || unbuilt
+            }
             None => self.kick_drift(h),
         };
         let t1 = Instant::now();
@@ -482,8 +485,9 @@ impl Simulation {
         let limit2 = self.pairs.displacement_reference().1;
         let PairList { row, j: jj, image, shift, spring, spin, flags, results, ranges, ref_pos, .. } = &mut self.pairs;
         let (row, jj, image, shift, ranges) = (&*row, &*jj, &*image, &*shift, &*ranges);
+        let reference = if ref_pos.len() == pos.len() { &ref_pos[..] } else { &[][..] };
         let drift = match kick {
-            Some(h) if fuse_next => Some(Drift::new(self.dt, h, gravity, walls, self.pbc, ref_pos, limit2)),
+            Some(h) if fuse_next => Some(Drift::new(self.dt, h, gravity, walls, self.pbc, reference, limit2)),
             _ => None,
         };
         let list = ListView { j: jj, image, shift };
