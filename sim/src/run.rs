@@ -63,7 +63,7 @@ pub struct RunOptions {
     pub end_step: u64,
     /// Show a progress bar on stderr (hidden when stderr is not a terminal).
     pub progress: bool,
-    /// Set by a signal handler: finish the step, checkpoint, stop.
+    /// Set by a signal handler: finish the stretch of steps (at most 200), checkpoint, stop.
     pub stop: Option<Arc<AtomicBool>>,
     /// Overlap/radius above which the run is declared blown up.
     pub max_overlap_ratio: f64,
