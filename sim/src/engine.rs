@@ -305,10 +305,7 @@ impl Simulation {
         }
         let t0 = Instant::now();
         let moved_far = match self.drifted.take() {
-            Some(blocks) => {
-                let unbuilt = self.pairs.displacement_reference().0.len() != self.particles.len();
-                self.finish_drift(blocks) || unbuilt
-            }
+            Some(blocks) => self.finish_drift(blocks),
             None => self.kick_drift(h),
         };
         let t1 = Instant::now();
@@ -378,14 +375,14 @@ impl Simulation {
                 drift.block(r.start, xs, vs, ws, props)
             })
             .collect();
-        let unbuilt = self.pairs.displacement_reference().0.len() != n;
-        self.finish_drift(blocks) || unbuilt
+        self.finish_drift(blocks)
     }
 
     /// What follows the particles' drift: the work of gravity into the audit (block by block,
     /// in slot order), the pair list told of the periodic wraps, the walls advanced, the
-    /// particles wrapped across sector faces, the time advanced. Returns whether some particle
-    /// moved more than half the skin since the last build.
+    /// particles wrapped across sector faces, the time advanced. Returns whether the list must
+    /// be rebuilt: some particle moved more than half the skin since the last build, or the
+    /// list has no reference positions (it is not built for these particles).
     fn finish_drift(&mut self, blocks: Vec<DriftBlock>) -> bool {
         let dt = self.dt;
         let pbc = self.pbc;
@@ -406,7 +403,7 @@ impl Simulation {
             self.wrap_sector(&sector);
         }
         self.time += dt;
-        moved_far
+        moved_far || self.pairs.displacement_reference().0.len() != self.particles.len()
     }
 
     /// Moves every particle that left the sector back through the opposite face, rotating its
