@@ -109,8 +109,8 @@ impl Wall {
     pub fn within(&self, x: DVec3, a: f64, margin: f64) -> bool {
         let dist = match self.shape {
             Shape::Plane { point0, normal } => (x - (point0 + self.displacement)).dot(normal),
-            Shape::CylinderOutside { radius } => (x.x * x.x + x.y * x.y).sqrt() - radius,
-            Shape::CylinderInside { radius } => -((x.x * x.x + x.y * x.y).sqrt() - radius),
+            Shape::CylinderOutside { radius } => cylinder_distance(x, radius, 1.0).1,
+            Shape::CylinderInside { radius } => cylinder_distance(x, radius, -1.0).1,
         };
         dist < a + margin
     }
@@ -148,14 +148,21 @@ fn cylinder_may_touch(x: DVec3, r_lo: f64, r_hi: f64) -> bool {
 /// −1 for particles inside. The normal points from the wall to the particle (radially).
 #[inline(never)]
 fn cylinder_geometry(x: DVec3, a: f64, radius: f64, side: f64) -> Option<Geometry> {
-    let r = (x.x * x.x + x.y * x.y).sqrt();
-    let dist = side * (r - radius);
+    let (r, dist) = cylinder_distance(x, radius, side);
     let overlap = a - dist;
     if overlap <= 0.0 || dist <= 0.0 || r == 0.0 {
         return None;
     }
     let n = DVec3::new(side * x.x / r, side * x.y / r, 0.0);
     Some(Geometry { n, overlap, lever_i: a - 0.5 * overlap, lever_j: 0.0 })
+}
+
+/// The cylindrical radius r of `x` and its distance from a z-cylinder of radius `radius` [m] on
+/// side `side` (+1 outside, −1 inside): what `cylinder_geometry` and `Wall::within` both test.
+#[inline(always)]
+fn cylinder_distance(x: DVec3, radius: f64, side: f64) -> (f64, f64) {
+    let r = (x.x * x.x + x.y * x.y).sqrt();
+    (r, side * (r - radius))
 }
 
 /// The particles that may touch a wall (a wall "Verlet list", one flag per particle), so that a
