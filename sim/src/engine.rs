@@ -736,8 +736,12 @@ impl Simulation {
                 || outs[r.clone()].iter().any(|o| *o != WallOut::default())
                 || spins.get(r).is_some_and(|s| s.iter().any(|s| *s != SpinSprings::default()))
         };
+        // From the positions at the build: every particle stays within skin/2 of them until the
+        // next build (the current positions may be up to skin/2 off, on the wrong side).
         let p = &self.particles;
-        self.wall_candidates.refresh(&self.walls, &p.pos, &p.radius, kept, build, skin);
+        let reference = &self.pairs.ref_pos;
+        let at = if reference.len() == n { &reference[..] } else { &p.pos[..] };
+        self.wall_candidates.refresh(&self.walls, at, &p.radius, kept, build, skin);
     }
 
     /// Kinetic plus elastic energy now [J] (the audit's energy; rolling and torsion excluded).

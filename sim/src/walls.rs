@@ -169,13 +169,15 @@ fn cylinder_distance(x: DVec3, radius: f64, side: f64) -> (f64, f64) {
 /// force evaluation tests only those: on the shared bed 4 % of the particles lie near its floor,
 /// and the wall pass over all of them cost 10 % of a step's instructions.
 ///
-/// A particle is a candidate when, at the refresh, it lies within a + `margin` of some wall
-/// (`margin` = the Verlet skin) or keeps wall state (a spring or a touching output) to clear.
-/// The flags stay valid while no particle has moved more than skin/2 since the pair list was
-/// built (the list's own rebuild trigger; each build refreshes them) and no plane has moved
-/// more than skin/4 along its normal since the refresh: a particle that is not a candidate is
-/// then still apart from every wall by at least skin/4 and keeps no wall state, so skipping it
-/// changes no bit. Particles wrapped across a periodic boundary are marked as candidates until
+/// A particle is a candidate when, at the refresh, its position at the last pair-list build lies
+/// within a + `margin` of some wall (`margin` = the Verlet skin) or it keeps wall state (a spring
+/// or a touching output) to clear. The flags stay valid while no particle has moved more than
+/// skin/2 since the pair list was built (the list's own rebuild trigger; each build refreshes
+/// them) and no plane has moved more than skin/4 along its normal since the refresh: a particle
+/// that is not a candidate is then still apart from every wall by at least skin/4 and keeps no
+/// wall state, so skipping it changes no bit. (A refresh between builds from the current
+/// positions would not do: a particle may have moved skin/2 away from a wall since the build
+/// and come back skin/2 past its build position, a whole skin, before the next build.) Particles wrapped across a periodic boundary are marked as candidates until
 /// the next refresh. Derived state: never checkpointed.
 #[derive(Debug, Clone, Default)]
 pub struct WallCandidates {

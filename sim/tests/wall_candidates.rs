@@ -122,3 +122,52 @@ fn skipped_particles_touch_no_wall_in_the_sheared_split_bottom_cell() {
     assert!(most_touching > 100, "{most_touching} particles touched a wall at most");
     assert!(fewest_candidates < sim.particles.len(), "some particles were skipped: {fewest_candidates} candidates");
 }
+
+/// A refresh of the candidates between two pair-list builds (the lid moved skin/4) sees a
+/// particle that has moved away from the lid by almost skin/2 since the build; it then comes
+/// back, past its position at the build by almost skin/2 again (no rebuild: it never moved
+/// skin/2 from there), while the lid moves on by almost skin/4 (no refresh): the particle
+/// has moved almost a whole skin towards the lid since the refresh, and it touches it. A
+/// refresh that measured the gap at the particles' current positions with a margin of one skin
+/// had skipped it.
+#[test]
+fn refresh_between_builds_keeps_a_particle_that_moved_back_towards_the_lid() {
+    let a = A0;
+    let x0 = DVec3::new(0.05, 0.05, 0.05);
+    let sim_skin = 0.1 * a;
+    let gap0 = 0.9 * sim_skin;
+    let lid = Wall {
+        name: "lid".into(),
+        shape: Shape::Plane { point0: x0 + DVec3::Z * (a + gap0), normal: -DVec3::Z },
+        motion: Motion::Translate { velocity: DVec3::ZERO },
+        displacement: DVec3::ZERO,
+    };
+    let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(0.1), [false; 3]);
+    let dt = 1e-5;
+    let mut sim = sim_of(
+        one(x0, DVec3::ZERO, DVec3::ZERO, a),
+        &params(100.0, 0.002, 0.5, false),
+        dt,
+        DVec3::ZERO,
+        vec![lid],
+        pbc,
+    );
+    assert_eq!(sim.pairs.skin, sim_skin);
+    // Each phase: steps, particle velocity, lid velocity [m/s] (one step moves 0.01 skin at
+    // speed `u`).
+    let u = 0.01 * sim_skin / dt;
+    let phases = [(49, -u, 0.0), (26, 0.0, -u), (98, u, -0.24 * u)];
+    let mut step = 0;
+    for (steps, v_particle, v_lid) in phases {
+        sim.walls[0].motion = Motion::Translate { velocity: DVec3::Z * v_lid };
+        for _ in 0..steps {
+            sim.particles.vel[0] = DVec3::Z * v_particle;
+            sim.step();
+            check_skipped_touch_no_wall(&sim, step);
+            step += 1;
+        }
+    }
+    assert_eq!(sim.pairs.builds, 1, "no rebuild after the first");
+    let touching = sim.walls[0].geometry(sim.particles.pos[0], a).is_some();
+    assert!(touching, "the particle reached the lid");
+}
