@@ -19,8 +19,8 @@ use crate::walls::{Motion, Wall};
 pub struct DriftBlock {
     /// Work of gravity over the drift [J], summed in slot order.
     pub work_gravity: f64,
-    /// Some particle moved more than half the skin since the last build.
-    pub moved_far: bool,
+    /// The particles that moved more than half the skin since the last build (slots, ascending).
+    pub far: Vec<u32>,
     /// Free particles that wrapped across the periodic box, with the box edges they moved by.
     pub box_wraps: Vec<(usize, [i8; 3])>,
 }
@@ -122,8 +122,10 @@ impl<'a> Drift<'a> {
                     moved
                 }
             };
-            if let Some(r) = refs.get(l) {
-                out.moved_far |= (moved - *r).length_squared() > self.limit2;
+            if let Some(x0) = refs.get(l)
+                && (moved - *x0).length_squared() > self.limit2
+            {
+                out.far.push((first + l) as u32);
             }
         }
         out

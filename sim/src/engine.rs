@@ -75,6 +75,8 @@ pub struct Simulation {
     /// The first half of the next step, already done for every particle by the last force
     /// evaluation (`steps`): what its blocks reported, for `finish_drift`.
     drifted: Option<Vec<DriftBlock>>,
+    /// The far movers of the last drift (scratch, kept to reuse its memory).
+    far: Vec<u32>,
     forces_valid: bool,
 }
 
@@ -125,7 +127,8 @@ pub struct StepTimers {
     /// The first half kick, the drift (with the rebuild check), wall motion and periodic wraps,
     /// in one pass.
     pub integration: f64,
-    /// Verlet-list rebuilds and the spatial sorts (the rebuild check is part of the drift).
+    /// Verlet-list rebuilds, the far-mover checks and the spatial sorts (the displacement
+    /// check is part of the drift).
     pub neighbor: f64,
     /// Contact forces, gravity, the per-particle gather and the second half kick (fused into
     /// the gather).
@@ -171,6 +174,7 @@ impl Simulation {
             timers: StepTimers::default(),
             cross: Vec::new(),
             drifted: None,
+            far: Vec::new(),
             forces_valid: false,
         }
     }
@@ -304,12 +308,12 @@ impl Simulation {
             self.ensure_forces();
         }
         let t0 = Instant::now();
-        let moved_far = match self.drifted.take() {
+        let unbuilt = match self.drifted.take() {
             Some(blocks) => self.finish_drift(blocks),
             None => self.kick_drift(h),
         };
         let t1 = Instant::now();
-        if moved_far {
+        if self.needs_build(unbuilt) {
             self.rebuild_pairs();
         }
         let t2 = Instant::now();
@@ -346,9 +350,8 @@ impl Simulation {
     /// first half kick (v += F/m h, ω += τ/I h for free particles), the work of gravity over
     /// the drift (Σ m g·v dt with the kicked velocities, exactly −ΔPE of the drift), the drift
     /// x += v dt with the periodic wrap (glued particles move rigidly with their wall, rotating
-    /// walls by an exact rotation) and the rebuild check; then `finish_drift`. Returns true
-    /// when some particle moved more than half the skin since the last build (or the list is
-    /// not built).
+    /// walls by an exact rotation) and the displacement check; then `finish_drift` (and its
+    /// result).
     fn kick_drift(&mut self, h: f64) -> bool {
         let (reference, limit2) = self.pairs.displacement_reference();
         let n = self.particles.len();
@@ -380,16 +383,18 @@ impl Simulation {
 
     /// What follows the particles' drift: the work of gravity into the audit (block by block,
     /// in slot order), the pair list told of the periodic wraps, the walls advanced, the
-    /// particles wrapped across sector faces, the time advanced. Returns whether the list must
-    /// be rebuilt: some particle moved more than half the skin since the last build, or the
-    /// list has no reference positions (it is not built for these particles).
+    /// particles wrapped across sector faces, the time advanced; the far movers (particles that
+    /// moved more than half the skin since the last build) kept in `far` and made wall
+    /// candidates. Returns true when the list has no reference positions (it is not built for
+    /// these particles).
     fn finish_drift(&mut self, blocks: Vec<DriftBlock>) -> bool {
         let dt = self.dt;
         let pbc = self.pbc;
-        let mut moved_far = false;
+        let mut far = std::mem::take(&mut self.far);
+        far.clear();
         for block in blocks {
             self.audit.work_gravity += block.work_gravity;
-            moved_far |= block.moved_far;
+            far.extend_from_slice(&block.far);
             for (idx, w) in block.box_wraps {
                 self.wall_candidates.mark(idx);
                 let delta = DVec3::new(w[0] as f64 * pbc.len.x, w[1] as f64 * pbc.len.y, w[2] as f64 * pbc.len.z);
@@ -403,7 +408,19 @@ impl Simulation {
             self.wrap_sector(&sector);
         }
         self.time += dt;
-        moved_far || self.pairs.displacement_reference().0.len() != self.particles.len()
+        // Far movers may reach a wall they were apart from at the build: candidates until the
+        // next build (`refresh_wall_candidates` keeps them too).
+        for &i in &far {
+            self.wall_candidates.mark(i as usize);
+        }
+        self.far = far;
+        self.pairs.displacement_reference().0.len() != self.particles.len()
+    }
+
+    /// Whether the list must be rebuilt after a drift: it is not built, or the drift had far
+    /// movers that `neighbor::PairList::covers_far_movers` cannot keep it for.
+    fn needs_build(&mut self, unbuilt: bool) -> bool {
+        unbuilt || !self.pairs.covers_far_movers(&self.particles, &self.pbc, &self.far)
     }
 
     /// Moves every particle that left the sector back through the opposite face, rotating its
@@ -730,17 +747,21 @@ impl Simulation {
         }
         let stride = self.wall_stride();
         let (springs, spins, outs) = (&self.wall_springs, &self.wall_spin, &self.wall_out);
+        let (reference, limit2) = self.pairs.displacement_reference();
+        let reference = if reference.len() == n { reference } else { &[][..] };
+        let pos = &self.particles.pos;
         let kept = |p: usize| {
             let r = p * stride..(p + 1) * stride;
-            springs[r.clone()].iter().any(|s| *s != DVec3::ZERO)
+            // A far mover (the list was kept for it: `neighbor::far`) may be anywhere.
+            reference.get(p).is_some_and(|x0| (pos[p] - *x0).length_squared() > limit2)
+                || springs[r.clone()].iter().any(|s| *s != DVec3::ZERO)
                 || outs[r.clone()].iter().any(|o| *o != WallOut::default())
                 || spins.get(r).is_some_and(|s| s.iter().any(|s| *s != SpinSprings::default()))
         };
         // From the positions at the build: every particle stays within skin/2 of them until the
         // next build (the current positions may be up to skin/2 off, on the wrong side).
         let p = &self.particles;
-        let reference = &self.pairs.ref_pos;
-        let at = if reference.len() == n { &reference[..] } else { &p.pos[..] };
+        let at = if reference.len() == n { reference } else { &p.pos[..] };
         self.wall_candidates.refresh(&self.walls, at, &p.radius, kept, build, skin);
     }
 

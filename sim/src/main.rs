@@ -369,6 +369,7 @@ fn bench(
     advance(&mut sim, warmup);
     sim.timers = Default::default();
     let builds0 = sim.pairs.builds;
+    let far0 = sim.pairs.far_stats;
     let (mut contacts, mut samples, mut done) = (0u64, 0u64, 0u64);
     let started = std::time::Instant::now();
     while done < steps {
@@ -413,9 +414,17 @@ fn bench(
         sim.pairs.builds - builds0,
         1000.0 * (sim.pairs.builds - builds0) as f64 / steps as f64
     );
+    let far = sim.pairs.far_stats;
+    println!(
+        "far-mover checks           {:.1} per step (list kept on {} steps past skin/2; rebuilt {} times for a missing pair, {} for the budget)",
+        (far.checked - far0.checked) as f64 / steps as f64,
+        far.kept_steps - far0.kept_steps,
+        far.uncovered - far0.uncovered,
+        far.over_budget - far0.over_budget
+    );
     println!("memory per particle [B]    {:.0}", sim.memory_bytes() as f64 / n);
     println!(
-        "time split [%]             forces {:.1} (with the second half kick, and the next step's first half kick and drift where fused), neighbor {:.1} (rebuilds and sorts), integration {:.1} (first half kick and drift where not fused; walls, wraps), output 0 (none in bench)",
+        "time split [%]             forces {:.1} (with the second half kick, and the next step's first half kick and drift where fused), neighbor {:.1} (rebuilds, far-mover checks, sorts), integration {:.1} (first half kick and drift where not fused; walls, wraps), output 0 (none in bench)",
         pct(t.forces),
         pct(t.neighbor),
         pct(t.integration),

@@ -3,14 +3,19 @@
 //! The list holds every pair (i < j, storage slots) closer than a_i + a_j + skin at build time,
 //! sorted by (i, j); it is rebuilt when any particle has moved more than half the skin since,
 //! so no contact can be missed in between (safe for any polydispersity: the cell size is
-//! 2 a_max + skin). Each pair slot carries its tangential spring; on a rebuild the springs are
+//! 2 a_max + skin), unless the few that did are checked to have every partner they can touch
+//! listed (`far`). Each pair slot carries its tangential spring; on a rebuild the springs are
 //! carried to the new list by a merge of the two sorted lists (no search per contact). Since the
 //! list is sorted by i, the pairs a particle owns (as i) are one contiguous range (`row`); a CSR
 //! index (`col_offsets`, `col_entries`) lists the pairs where it is j, in ascending i order, so
 //! every per-particle force sum has a fixed order whatever the thread count.
 
+mod far;
+
 use glam::DVec3;
 use rayon::prelude::*;
+
+pub use far::{FAR_BUDGET, FarStats};
 
 use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::SpinSprings;
@@ -57,6 +62,17 @@ pub struct PairList {
     pub skin: f64,
     /// Number of builds so far.
     pub builds: u64,
+    /// The last build's cells, for the far-mover check (`far`); None where it cannot be made.
+    bins: Option<far::BuildBins>,
+    /// Far movers checked since the last build, and the check's scratch (flags, cells).
+    far_since_build: usize,
+    far_mark: Vec<bool>,
+    far_cells: Vec<(u32, u32)>,
+    /// What the far-mover checks did since the list was created.
+    pub far_stats: FarStats,
+    /// Far-mover checks allowed between two builds, as a fraction of the particle count
+    /// (`FAR_BUDGET`; 0: rebuild as soon as any particle moved more than skin/2).
+    pub far_budget: f64,
 }
 
 /// Particles per block of owners in the force evaluation: ranges start at multiples of it, and
@@ -233,7 +249,7 @@ pub struct BoxTooSmall {
 impl PairList {
     /// An empty list with skin `skin` [m]; `spin_enabled` keeps rolling and torsion springs.
     pub fn new(skin: f64, spin_enabled: bool) -> Self {
-        Self { skin, spin_enabled, ..Default::default() }
+        Self { skin, spin_enabled, far_budget: FAR_BUDGET, ..Default::default() }
     }
 
     pub fn len(&self) -> usize {
@@ -242,7 +258,7 @@ impl PairList {
 
     /// An empty list that keeps tangential springs when `springs` and spin springs when `spin`.
     pub fn with_springs(skin: f64, springs: bool, spin: bool) -> Self {
-        Self { skin, spin_enabled: spin, springs_enabled: springs, ..Default::default() }
+        Self { skin, spin_enabled: spin, springs_enabled: springs, far_budget: FAR_BUDGET, ..Default::default() }
     }
 
     /// Keeps (zero-initialised) or drops the tangential springs, e.g. when friction is switched
@@ -308,6 +324,9 @@ impl PairList {
             + self.results.capacity() * size_of::<DVec3>()
             + (self.row.capacity() + self.col_offsets.capacity() + self.col_entries.capacity()) * 4
             + self.ranges.memory_bytes()
+            + self.bins.as_ref().map_or(0, |b| b.cells.start.capacity() * 8 + b.cells.members.capacity() * 4)
+            + self.far_mark.capacity()
+            + self.far_cells.capacity() * 8
     }
 
     pub fn is_empty(&self) -> bool {
@@ -483,6 +502,8 @@ impl PairList {
         self.build_index(n);
         self.ref_pos.clone_from(&particles.pos);
         self.builds += 1;
+        self.far_since_build = 0;
+        self.bins = (sector.is_none() && cell_shifts).then_some(far::BuildBins { cells, grid });
     }
 
     /// Sets the springs of listed pairs from `(i, j, spring, spin springs)` sorted by (i, j)
@@ -607,6 +628,7 @@ impl PairList {
         // evaluation; the list itself must be rebuilt (and its CSR index with it).
         self.flags = vec![0; m];
         self.ref_pos.clear();
+        self.bins = None;
         self.row.clear();
         self.col_offsets.clear();
         self.col_entries.clear();
@@ -670,11 +692,13 @@ pub fn spatial_order(pos: &[DVec3], cell: f64) -> Vec<u32> {
 }
 
 /// Particles binned into cubic-ish cells (counting sort).
+#[derive(Debug, Clone)]
 struct CellMembers {
     start: Vec<usize>,
     members: Vec<u32>,
 }
 
+#[derive(Debug, Clone)]
 struct CellGrid {
     origin: DVec3,
     size: DVec3,

@@ -1,0 +1,126 @@
+//! The far-mover check (`neighbor::far`): the Verlet list is kept past its skin/2 trigger while
+//! every pair within touching distance of the particles that moved farther is listed. These
+//! tests pin that it never misses a contact (the touching pairs after every step are those of
+//! a brute-force search over all pairs) and that the trajectory is the same bits as with a list
+//! rebuilt at every skin/2.
+
+mod common;
+
+use common::*;
+use glam::DVec3;
+use shearcell_sim::Simulation;
+use shearcell_sim::boundary::PeriodicBox;
+use shearcell_sim::neighbor::FAR_BUDGET;
+use shearcell_sim::rng::Rng;
+use shearcell_sim::state::{Kind, Particles};
+use std::collections::BTreeSet;
+
+const SPACING: f64 = 2.4 * A0;
+const SIDE: usize = 7;
+
+/// A loose, frictional gas on a lattice (random velocities of `gas_speed` [m/s] per axis) in a
+/// fully periodic box, with an empty corridor along x at (y, z) = (0, 0) of the lattice, and
+/// fast particles: two flying at each other along the corridor (each is a far mover long before
+/// it comes near the other, from beyond the other's cells at the build), and with `through`
+/// one through the gas across the periodic faces.
+fn gas_with_fast_movers(seed: u64, gas_speed: f64, through: bool) -> (Particles, PeriodicBox) {
+    let l = SPACING * SIDE as f64;
+    let mut rng = Rng::seed_from(seed);
+    let mut p = Particles::default();
+    let mut id = 0;
+    for k in 0..SIDE * SIDE * SIDE {
+        let c = [k % SIDE, (k / SIDE) % SIDE, k / (SIDE * SIDE)];
+        if c[1] == 0 && c[2] == 0 {
+            continue; // the corridor
+        }
+        let x = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * SPACING + DVec3::splat(0.5 * SPACING);
+        let v = DVec3::new(rng.normal(), rng.normal(), rng.normal()) * gas_speed;
+        p.push(id, x, v, DVec3::ZERO, A0 * (0.8 + 0.4 * rng.uniform()), RHO, Kind::Free);
+        id += 1;
+    }
+    let corridor = |x: f64| DVec3::new(x, 0.5 * SPACING, 0.5 * SPACING);
+    p.push(id, corridor(0.5 * SPACING), DVec3::X * 1.5, DVec3::ZERO, A0, RHO, Kind::Free);
+    p.push(id + 1, corridor(4.5 * SPACING), -DVec3::X * 1.5, DVec3::ZERO, 0.9 * A0, RHO, Kind::Free);
+    if through {
+        let x = DVec3::new(3.0, 2.5, 4.0) * SPACING;
+        p.push(id + 2, x, DVec3::new(0.6, -1.1, 0.9), DVec3::ZERO, A0, RHO, Kind::Free);
+    }
+    (p, PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [true; 3]))
+}
+
+fn sim(seed: u64, far_budget: f64, gas_speed: f64, through: bool) -> Simulation {
+    let (parts, pbc) = gas_with_fast_movers(seed, gas_speed, through);
+    let mut sim = sim_of(parts, &params(1000.0, 0.002, 0.5, false), 1e-5, DVec3::ZERO, vec![], pbc);
+    sim.pairs.far_budget = far_budget;
+    sim
+}
+
+/// Touching pairs (slots, i < j) by brute force over all pairs, at the minimum image.
+fn touching_brute_force(sim: &Simulation) -> BTreeSet<(u32, u32)> {
+    let p = &sim.particles;
+    let mut out = BTreeSet::new();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let r = sim.pbc.min_image(p.pos[i] - p.pos[j]);
+            let sum = p.radius[i] + p.radius[j];
+            if r.length_squared() < sum * sum {
+                out.insert((i as u32, j as u32));
+            }
+        }
+    }
+    out
+}
+
+fn touching_listed(sim: &Simulation) -> BTreeSet<(u32, u32)> {
+    (0..sim.pairs.len()).filter(|&k| sim.pairs.touching(k)).map(|k| (sim.pairs.i[k], sim.pairs.j[k])).collect()
+}
+
+#[test]
+fn list_kept_for_far_movers_misses_no_contact() {
+    // A warm gas with the default budget and with a large one; a cold gas where only the
+    // corridor's two move, with a budget that keeps the list while they travel across cells.
+    let cases = [(1, FAR_BUDGET, 0.02, true), (2, 8.0, 0.02, true), (3, 8.0, 1e-4, false)];
+    for (seed, budget, gas_speed, through) in cases {
+        let mut sim = sim(seed, budget, gas_speed, through);
+        let n = sim.particles.len() as u32 + !through as u32;
+        let mut fast_pair_touched = false;
+        for step in 0..400 {
+            sim.step();
+            let expected = touching_brute_force(&sim);
+            assert_eq!(touching_listed(&sim), expected, "seed {seed}, step {step}: the list's touching pairs");
+            // The corridor's two (ids n − 3, n − 2, with n counting the one through the gas;
+            // slots change with the spatial sorts).
+            let ids = &sim.particles.id;
+            fast_pair_touched |= expected.iter().any(|&(i, j)| {
+                let (a, b) = (ids[i as usize], ids[j as usize]);
+                a.min(b) == n - 3 && a.max(b) == n - 2
+            });
+        }
+        let far = sim.pairs.far_stats;
+        assert!(fast_pair_touched, "seed {seed}: the two fast particles met in the corridor");
+        assert!(far.kept_steps > 50, "seed {seed}: the list was kept past skin/2 on {} steps", far.kept_steps);
+        assert!(far.uncovered > 0, "seed {seed}: some far mover came near a partner the list lacked");
+    }
+}
+
+#[test]
+fn list_kept_for_far_movers_gives_the_same_bits_as_rebuilding_at_skin_over_two() {
+    let (mut kept, mut rebuilt) = (sim(4, FAR_BUDGET, 0.02, true), sim(4, 0.0, 0.02, true));
+    for step in 0..400 {
+        kept.step();
+        rebuilt.step();
+        let (a, b) = (&kept.particles, &rebuilt.particles);
+        assert!(
+            a.pos == b.pos && a.vel == b.vel && a.omega == b.omega,
+            "step {step}: the state differs between the kept and the rebuilt list"
+        );
+    }
+    assert_eq!(kept.audit, rebuilt.audit, "the energy audits");
+    assert_eq!(rebuilt.pairs.far_stats.kept_steps, 0);
+    assert!(
+        kept.pairs.builds * 2 <= rebuilt.pairs.builds,
+        "builds: {} with the far-mover check, {} without",
+        kept.pairs.builds,
+        rebuilt.pairs.builds
+    );
+}
