@@ -507,8 +507,9 @@ impl Simulation {
         let list = ListView { j: jj, image, shift };
         let bounds = &ranges.bounds;
         let slot_bounds: Vec<usize> = bounds.iter().map(|&a| row[a] as usize).collect();
+        // Phase 1 writes every cross pair's entry: the old contents need no clearing (a memset of
+        // ~100 B per cross pair, sequential, before every evaluation).
         let cross = &mut self.cross;
-        cross.clear();
         cross.resize(ranges.cross_count(), CrossResult::default());
 
         // Phase 1: the cross pairs.

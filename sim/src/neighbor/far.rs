@@ -10,7 +10,7 @@
 //! particles (each within skin/2 of where it was binned, so the 3×3×3 cells around the far
 //! mover's cell hold every partner it can touch, cells being at least 2 a_max + skin), and over
 //! the far movers themselves, binned anew at their current positions. A pair counts as near
-//! within a_i + a_j + skin/4 (a margin far above rounding: the pair loop computes the
+//! within a_i + a_j + skin/16 (a margin far above rounding: the pair loop computes the
 //! separation with other operations).
 //!
 //! In a dense flow the displacement since the build is spread over a tail: on the shared bed
@@ -63,7 +63,7 @@ pub struct FarStats {
 
 impl PairList {
     /// Whether the list can be kept although the particles `far` (ascending slots) moved
-    /// more than skin/2 since the build: every pair within a_i + a_j + skin/4 that involves
+    /// more than skin/2 since the build: every pair within a_i + a_j + skin/16 that involves
     /// one of them is listed at that image. False (rebuild) also when the check cannot be made
     /// (no build cells: a sector, a small periodic box, a reordering since) or when the checks
     /// since the build would exceed `far_budget`.
@@ -151,14 +151,14 @@ impl Check<'_> {
         true
     }
 
-    /// False only when i and b (at least one free) are within a_i + a_b + skin/4 of each other
+    /// False only when i and b (at least one free) are within a_i + a_b + skin/16 of each other
     /// and the list lacks their pair at that image.
     fn listed_if_near(&self, i: usize, b: usize) -> bool {
         let p = self.particles;
         if p.kind[i] != Kind::Free && p.kind[b] != Kind::Free {
             return true; // never listed, never in contact
         }
-        let cut = p.radius[i] + p.radius[b] + 0.25 * self.list.skin;
+        let cut = p.radius[i] + p.radius[b] + 0.0625 * self.list.skin;
         if self.pbc.min_image(p.pos[i] - p.pos[b]).length_squared() >= cut * cut {
             return true;
         }
