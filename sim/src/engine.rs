@@ -505,6 +505,7 @@ impl Simulation {
             _ => None,
         };
         let list = ListView { j: jj, image, shift };
+        let store_results = !fuse_next;
         let bounds = &ranges.bounds;
         let slot_bounds: Vec<usize> = bounds.iter().map(|&a| row[a] as usize).collect();
         // Phase 1 writes every cross pair's entry: the old contents need no clearing (a memset of
@@ -529,6 +530,7 @@ impl Simulation {
                     spins,
                     flags,
                     results,
+                    store_results,
                     force: &mut [],
                     torque: &mut [],
                     cross,
@@ -617,6 +619,7 @@ impl Simulation {
                         spins,
                         flags,
                         results,
+                        store_results,
                         force,
                         torque,
                         cross: &mut [],
@@ -1124,6 +1127,9 @@ struct BlockPairs<'a> {
     spins: &'a mut [SpinSprings],
     flags: &'a mut [u8],
     results: &'a mut [DVec3],
+    /// Store each touching pair's force in `results` (only for an evaluation whose results can
+    /// be looked at: not one fused with the next step of `steps`, which nothing reads).
+    store_results: bool,
     force: &'a mut [DVec3],
     torque: &'a mut [DVec3],
     cross: &'a mut [CrossResult],
@@ -1327,7 +1333,9 @@ impl PendingPairs {
                 *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
             }
             blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
-            blk.results[kl] = f;
+            if blk.store_results {
+                blk.results[kl] = f;
+            }
             if CROSS {
                 blk.cross[self.dest[l] as usize] = CrossResult {
                     touching: true,

@@ -259,6 +259,12 @@ fn fused_steps_equal_single_steps() {
                 .map(f64::to_bits),
         );
         b.push(s.step);
+        // The last evaluation's per-pair forces (kept for outputs; the fused steps store them
+        // only in the last step of a stretch).
+        for k in (0..s.pairs.len()).filter(|&k| s.pairs.touching(k)) {
+            b.extend(s.pairs.results[k].to_array().map(f64::to_bits));
+        }
+        b.push(s.pairs.touching_count() as u64);
         b
     };
     let mut single = sheared_bed();

@@ -45,7 +45,8 @@ pub struct PairList {
     /// that does not touch costs one byte (`flags`) per step: `FLAG_TOUCHING | FLAG_SLIDING`.
     pub flags: Vec<u8>,
     /// Total contact force on i [N] of each touching pair in the last evaluation (for outputs;
-    /// the step itself sums forces as it evaluates them).
+    /// the step itself sums forces as it evaluates them). `Simulation::steps` stores them in the
+    /// last step of its stretch only: nothing can look at those of the steps before.
     pub results: Vec<DVec3>,
     /// Pairs owned by particle p (as i): slots `row[p]..row[p + 1]`.
     pub row: Vec<u32>,
