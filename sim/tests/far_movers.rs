@@ -22,8 +22,10 @@ const SIDE: usize = 7;
 /// fully periodic box, with an empty corridor along x at (y, z) = (0, 0) of the lattice, and
 /// fast particles: two flying at each other along the corridor (each is a far mover long before
 /// it comes near the other, from beyond the other's cells at the build), and with `through`
-/// one through the gas across the periodic faces.
-fn gas_with_fast_movers(seed: u64, gas_speed: f64, through: bool) -> (Particles, PeriodicBox) {
+/// one through the gas across the periodic faces. With `prescribed`, the corridor's first and
+/// the one through the gas move at their constant velocities (partners of infinite mass: far
+/// movers that are not free).
+fn gas_with_fast_movers(seed: u64, gas_speed: f64, through: bool, prescribed: bool) -> (Particles, PeriodicBox) {
     let l = SPACING * SIDE as f64;
     let mut rng = Rng::seed_from(seed);
     let mut p = Particles::default();
@@ -38,29 +40,34 @@ fn gas_with_fast_movers(seed: u64, gas_speed: f64, through: bool) -> (Particles,
         p.push(id, x, v, DVec3::ZERO, A0 * (0.8 + 0.4 * rng.uniform()), RHO, Kind::Free);
         id += 1;
     }
+    let fast_kind = if prescribed { Kind::Prescribed } else { Kind::Free };
     let corridor = |x: f64| DVec3::new(x, 0.5 * SPACING, 0.5 * SPACING);
-    p.push(id, corridor(0.5 * SPACING), DVec3::X * 1.5, DVec3::ZERO, A0, RHO, Kind::Free);
+    p.push(id, corridor(0.5 * SPACING), DVec3::X * 1.5, DVec3::ZERO, A0, RHO, fast_kind);
     p.push(id + 1, corridor(4.5 * SPACING), -DVec3::X * 1.5, DVec3::ZERO, 0.9 * A0, RHO, Kind::Free);
     if through {
         let x = DVec3::new(3.0, 2.5, 4.0) * SPACING;
-        p.push(id + 2, x, DVec3::new(0.6, -1.1, 0.9), DVec3::ZERO, A0, RHO, Kind::Free);
+        p.push(id + 2, x, DVec3::new(0.6, -1.1, 0.9), DVec3::ZERO, A0, RHO, fast_kind);
     }
     (p, PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [true; 3]))
 }
 
-fn sim(seed: u64, far_budget: f64, gas_speed: f64, through: bool) -> Simulation {
-    let (parts, pbc) = gas_with_fast_movers(seed, gas_speed, through);
+fn sim(seed: u64, far_budget: f64, gas_speed: f64, through: bool, prescribed: bool) -> Simulation {
+    let (parts, pbc) = gas_with_fast_movers(seed, gas_speed, through, prescribed);
     let mut sim = sim_of(parts, &params(1000.0, 0.002, 0.5, false), 1e-5, DVec3::ZERO, vec![], pbc);
     sim.pairs.far_budget = far_budget;
     sim
 }
 
-/// Touching pairs (slots, i < j) by brute force over all pairs, at the minimum image.
+/// Touching pairs (slots, i < j, at least one free) by brute force over all pairs, at the
+/// minimum image.
 fn touching_brute_force(sim: &Simulation) -> BTreeSet<(u32, u32)> {
     let p = &sim.particles;
     let mut out = BTreeSet::new();
     for i in 0..p.len() {
         for j in i + 1..p.len() {
+            if p.kind[i] != Kind::Free && p.kind[j] != Kind::Free {
+                continue; // never in contact
+            }
             let r = sim.pbc.min_image(p.pos[i] - p.pos[j]);
             let sum = p.radius[i] + p.radius[j];
             if r.length_squared() < sum * sum {
@@ -77,11 +84,17 @@ fn touching_listed(sim: &Simulation) -> BTreeSet<(u32, u32)> {
 
 #[test]
 fn list_kept_for_far_movers_misses_no_contact() {
-    // A warm gas with the default budget and with a large one; a cold gas where only the
-    // corridor's two move, with a budget that keeps the list while they travel across cells.
-    let cases = [(1, FAR_BUDGET, 0.02, true), (2, 8.0, 0.02, true), (3, 8.0, 1e-4, false)];
-    for (seed, budget, gas_speed, through) in cases {
-        let mut sim = sim(seed, budget, gas_speed, through);
+    // A warm gas with the default budget and with a large one, and with far movers that are
+    // not free (prescribed); a cold gas where only the corridor's two move, with a budget that
+    // keeps the list while they travel across cells.
+    let cases = [
+        (1, FAR_BUDGET, 0.02, true, false),
+        (2, 8.0, 0.02, true, false),
+        (5, 8.0, 0.02, true, true),
+        (3, 8.0, 1e-4, false, false),
+    ];
+    for (seed, budget, gas_speed, through, prescribed) in cases {
+        let mut sim = sim(seed, budget, gas_speed, through, prescribed);
         let n = sim.particles.len() as u32 + !through as u32;
         let mut fast_pair_touched = false;
         for step in 0..400 {
@@ -105,7 +118,7 @@ fn list_kept_for_far_movers_misses_no_contact() {
 
 #[test]
 fn list_kept_for_far_movers_gives_the_same_bits_as_rebuilding_at_skin_over_two() {
-    let (mut kept, mut rebuilt) = (sim(4, FAR_BUDGET, 0.02, true), sim(4, 0.0, 0.02, true));
+    let (mut kept, mut rebuilt) = (sim(4, FAR_BUDGET, 0.02, true, false), sim(4, 0.0, 0.02, true, false));
     for step in 0..400 {
         kept.step();
         rebuilt.step();
