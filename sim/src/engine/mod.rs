@@ -16,15 +16,21 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::boundary::{PeriodicBox, Sector};
-use crate::contact::batch::{self, BATCH, BatchIn, BatchOut};
-use crate::contact::{Geometry, Law, SpinSprings, contact_velocity, energy, reduced_radius};
+
+use crate::contact::batch::BATCH;
+use crate::contact::{Geometry, Law, SpinSprings, contact_velocity, energy};
 use crate::drift::{BlockProps, Drift, DriftBlock};
-use crate::neighbor::{
-    FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, OWNER_BLOCK, PairList, PairOut, shift_vectors, spatial_order,
-};
+use crate::neighbor::{OWNER_BLOCK, PairList, PairOut, spatial_order};
 use crate::rng::Rng;
 use crate::state::{Kind, Particles, reorder_strided};
 use crate::walls::{Wall, WallCandidates, WallContact, WallOut};
+
+mod pairs;
+pub use pairs::CrossResult;
+use pairs::{
+    BlockAudit, BlockPairs, ListView, Owner, PENDING, PairFrame, SEP_GENERAL, SEP_PLAIN, SEP_SECTOR, SEP_SHIFTED,
+    Separation, StateView, add_partner_side,
+};
 
 /// The particles are put into a spatial (row-of-cells) order at the start of every step whose number
 /// is a multiple of this (as LAMMPS `atom_modify sort`, whose default is also 1000 steps): a
@@ -497,14 +503,15 @@ impl Simulation {
         let (radius, mass, inv_mass, inv_inertia, kind) = (&*radius, &*mass, &*inv_mass, &*inv_inertia, &*kind);
         let any_prescribed = inv_mass.contains(&0.0);
         let limit2 = self.pairs.displacement_reference().1;
-        let PairList { row, j: jj, image, shift, spring, spin, flags, results, ranges, ref_pos, .. } = &mut self.pairs;
-        let (row, jj, image, shift, ranges) = (&*row, &*jj, &*image, &*shift, &*ranges);
+        let PairList { row, i: ii, j: jj, image, shift, spring, spin, flags, results, ranges, ref_pos, .. } =
+            &mut self.pairs;
+        let (row, ii, jj, image, shift, ranges) = (&*row, &*ii, &*jj, &*image, &*shift, &*ranges);
         let reference = if ref_pos.len() == pos.len() { &ref_pos[..] } else { &[][..] };
         let drift = match kick {
             Some(h) if fuse_next => Some(Drift::new(self.dt, h, gravity, walls, self.pbc, reference, limit2)),
             _ => None,
         };
-        let list = ListView { j: jj, image, shift };
+        let list = ListView { i: ii, row, j: jj, image, shift };
         let store_results = !fuse_next;
         let bounds = &ranges.bounds;
         let slot_bounds: Vec<usize> = bounds.iter().map(|&a| row[a] as usize).collect();
@@ -643,42 +650,21 @@ impl Simulation {
                         };
                         PENDING.with_borrow_mut(|pending| {
                             pending.inp.len = 0;
-                            for a in b0..b1 {
-                                let cs = ranges.cross_start[a] as usize;
-                                let local = row[a] as usize..cs;
-                                let owner = Owner::of(&state, a);
-                                match (geo.sector.is_some(), geo.separation) {
-                                    (false, Separation::Shifted) => pending.owner_pairs::<SEP_SHIFTED>(
-                                        &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
-                                    ),
-                                    (false, _) => pending.owner_pairs::<SEP_PLAIN>(
-                                        &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
-                                    ),
-                                    (true, Separation::Plain) => pending.owner_pairs::<SEP_SECTOR>(
-                                        &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
-                                    ),
-                                    _ => pending.owner_pairs::<SEP_GENERAL>(
-                                        &law, &geo, &state, dt, &owner, local, &list, &mut blk, &mut audit,
-                                    ),
-                                }
-                                let ce = row[a + 1] as usize;
-                                if cs < ce {
-                                    // The owner's cross pairs, at their place in its sum.
-                                    pending.flush::<false>(&law, &geo, &state, dt, &mut blk, &mut audit);
-                                    let first_ord = ranges.cross_ord[a] as usize;
-                                    for x in &cross[first_ord..first_ord + (ce - cs)] {
-                                        if x.touching {
-                                            blk.force[a - s] += x.force;
-                                            blk.torque[a - s] += x.torque_i;
-                                            audit.dissipated += x.dissipated;
-                                            audit.work += x.work;
-                                        } else {
-                                            audit.dropped += x.dropped;
-                                        }
-                                    }
-                                }
+                            let owners = b0..b1;
+                            match (geo.sector.is_some(), geo.separation) {
+                                (false, Separation::Shifted) => pending.block::<SEP_SHIFTED>(
+                                    &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
+                                ),
+                                (false, _) => pending.block::<SEP_PLAIN>(
+                                    &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
+                                ),
+                                (true, Separation::Plain) => pending.block::<SEP_SECTOR>(
+                                    &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
+                                ),
+                                _ => pending.block::<SEP_GENERAL>(
+                                    &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
+                                ),
                             }
-                            pending.flush::<false>(&law, &geo, &state, dt, &mut blk, &mut audit);
                         });
                         // Walls, then the second half kick of the step (the block's sums are
                         // then complete), over the block's own sub-slices.
@@ -870,117 +856,6 @@ impl Simulation {
     }
 }
 
-/// The particle state a force evaluation reads (while it writes forces and torques).
-/// Positions, velocities and spins may be one range's slice only, holding slots from `base`.
-#[derive(Debug, Clone, Copy)]
-struct StateView<'a> {
-    /// Some particle is glued or fixed (pairs may then take work from a prescribed partner).
-    any_prescribed: bool,
-    pos: &'a [DVec3],
-    vel: &'a [DVec3],
-    omega: &'a [DVec3],
-    /// Slot of `vel[0]` and `omega[0]`.
-    base: usize,
-    radius: &'a [f64],
-    inv_mass: &'a [f64],
-}
-
-impl StateView<'_> {
-    #[inline(always)]
-    fn pos(&self, i: usize) -> DVec3 {
-        self.pos[i - self.base]
-    }
-
-    #[inline(always)]
-    fn vel(&self, i: usize) -> DVec3 {
-        self.vel[i - self.base]
-    }
-
-    #[inline(always)]
-    fn omega(&self, i: usize) -> DVec3 {
-        self.omega[i - self.base]
-    }
-}
-
-/// `push_if_touching` modes: any frame; no sector and no periodic axis; no sector, a periodic
-/// box (the pair's stored shift).
-const SEP_GENERAL: u8 = 0;
-const SEP_PLAIN: u8 = 1;
-const SEP_SHIFTED: u8 = 2;
-/// A sector in a box without periodic axes (the split-bottom cells): images rotated, the
-/// separation the plain difference (the minimum image of such a box changes nothing).
-const SEP_SECTOR: u8 = 3;
-
-/// The owner of the pairs being tested, read once for its whole row.
-#[derive(Debug, Clone, Copy)]
-struct Owner {
-    i: usize,
-    x: DVec3,
-    /// Radius [m].
-    a: f64,
-    v: DVec3,
-    w: DVec3,
-}
-
-impl Owner {
-    #[inline(always)]
-    fn of(p: &StateView<'_>, i: usize) -> Self {
-        Self { i, x: p.pos(i), a: p.radius[i], v: p.vel(i), w: p.omega(i) }
-    }
-}
-
-/// The pair list's slot arrays as the pair loop reads them.
-#[derive(Debug, Clone, Copy)]
-struct ListView<'a> {
-    j: &'a [u32],
-    image: &'a [i8],
-    shift: &'a [u8],
-}
-
-/// What a cross pair (owner and partner in different ranges) produced, kept from phase 1 for
-/// the sums of phase 2.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct CrossResult {
-    pub touching: bool,
-    /// Image of the partner (its force and torque are rotated back by −image Θ).
-    pub image: i8,
-    /// Force on i [N]; torques on i and j [N m] (j's in i's frame).
-    pub force: DVec3,
-    pub torque_i: DVec3,
-    pub torque_j: DVec3,
-    /// Energy the contact dissipated and the work of a prescribed partner [J] (touching).
-    pub dissipated: f64,
-    pub work: f64,
-    /// Energy of the springs dropped as the contact opened [J] (not touching).
-    pub dropped: f64,
-}
-
-/// A block's energy audit [J], each part summed in slot order: dissipated by touching contacts
-/// and walls, work of walls and prescribed partners, springs dropped by opening contacts.
-#[derive(Debug, Clone, Copy, Default)]
-struct BlockAudit {
-    dissipated: f64,
-    work: f64,
-    dropped: f64,
-}
-
-/// Adds a pair's force and j's torque (both in i's frame) to the partner's sums `f`, `t`:
-/// the force with the opposite sign, both rotated back by −image Θ across a sector face.
-#[inline(always)]
-fn add_partner_side(frame: &PairFrame, image: i8, force: DVec3, torque_j: DVec3, f: &mut DVec3, t: &mut DVec3) {
-    match (image, &frame.sector) {
-        (0, _) | (_, None) => {
-            *f -= force;
-            *t += torque_j;
-        }
-        (m, Some(sec)) => {
-            let back = -(m as i32);
-            *f -= sec.rotate(force, back);
-            *t += sec.rotate(torque_j, back);
-        }
-    }
-}
-
 /// Splits `v` into the consecutive pieces `bounds[b]..bounds[b + 1]` (all empty when `v` is,
 /// for arrays that a law does not use).
 fn split_rows<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
@@ -1074,310 +949,4 @@ fn wall_touching(
     *f += r.f_normal + r.f_tangential;
     *t += r.torque_i;
     [dissipated, work]
-}
-
-/// The periodicity a pair is evaluated in.
-#[derive(Debug, Clone, Copy)]
-struct PairFrame {
-    pbc: PeriodicBox,
-    sector: Option<Sector>,
-    /// How a pair's separation is resolved: the plain difference (no periodic axis), plus the
-    /// pair's stored periodic shift (periodic box without a sector), or the minimum image.
-    separation: Separation,
-    /// The vector of every `shift_code` [m].
-    shifts: [DVec3; 27],
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Separation {
-    Plain,
-    Shifted,
-    MinImage,
-}
-
-impl PairFrame {
-    fn new(pbc: PeriodicBox, sector: Option<Sector>) -> Self {
-        let separation = match (pbc.any_periodic(), sector.is_some()) {
-            (false, _) => Separation::Plain,
-            (true, false) => Separation::Shifted,
-            (true, true) => Separation::MinImage,
-        };
-        Self { pbc, sector, separation, shifts: shift_vectors(pbc.len) }
-    }
-
-    /// r_i − x_j resolved to the minimum image; `shift` is the pair's `shift_code`. The stored
-    /// shift gives the same bits as `min_image` (x − L is x + (−L)), without its tests.
-    #[inline(always)]
-    fn separation(&self, x_i: DVec3, x_j: DVec3, shift: u8) -> DVec3 {
-        match self.separation {
-            Separation::Plain => x_i - x_j,
-            Separation::Shifted => (x_i - x_j) + self.shifts[shift as usize],
-            Separation::MinImage => self.pbc.min_image(x_i - x_j),
-        }
-    }
-}
-
-/// The per-pair arrays of one range's owners (slots from `first_pair`), the force and torque
-/// sums of its particles (slots from `first`; empty in phase 1) and the results of its cross
-/// pairs (phase 1 only).
-struct BlockPairs<'a> {
-    /// Tangential springs (empty without friction and spin resistance).
-    springs: &'a mut [DVec3],
-    /// Rolling and torsion springs (empty without spin resistance).
-    spins: &'a mut [SpinSprings],
-    flags: &'a mut [u8],
-    results: &'a mut [DVec3],
-    /// Store each touching pair's force in `results` (only for an evaluation whose results can
-    /// be looked at: not one fused with the next step of `steps`, which nothing reads).
-    store_results: bool,
-    force: &'a mut [DVec3],
-    torque: &'a mut [DVec3],
-    cross: &'a mut [CrossResult],
-    first_pair: usize,
-    first: usize,
-}
-
-thread_local! {
-    /// Each worker thread's queue of touching pairs (about 21 KB, kept rather than zeroed anew
-    /// for every block).
-    static PENDING: std::cell::RefCell<PendingPairs> = std::cell::RefCell::new(PendingPairs::default());
-}
-
-/// Touching pairs waiting for the batched law, in slot order.
-struct PendingPairs {
-    inp: BatchIn,
-    out: BatchOut,
-    /// Pair slot (relative to the range), owner i, partner j, j's image and (phase 1) the cross
-    /// ordinal (relative to the range) of each lane.
-    slot: [u32; BATCH],
-    owner: [u32; BATCH],
-    partner: [u32; BATCH],
-    image: [i8; BATCH],
-    dest: [u32; BATCH],
-}
-
-impl Default for PendingPairs {
-    fn default() -> Self {
-        Self {
-            inp: BatchIn::default(),
-            out: BatchOut::default(),
-            slot: [0; BATCH],
-            owner: [0; BATCH],
-            partner: [0; BATCH],
-            image: [0; BATCH],
-            dest: [0; BATCH],
-        }
-    }
-}
-
-/// Velocity and spin of partner `j` as pair partner: its image rotated by `image` Θ (the
-/// position is rotated where the contact is tested).
-#[inline(always)]
-fn partner_motion(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> (DVec3, DVec3) {
-    match (image, &frame.sector) {
-        (0, _) | (_, None) => (p.vel(j), p.omega(j)),
-        (k, Some(sec)) => (sec.rotate(p.vel(j), k as i32), sec.rotate(p.omega(j), k as i32)),
-    }
-}
-
-impl PendingPairs {
-    /// Tests and queues the local pairs `slots` of `owner` (phase 2), flushing the queue when
-    /// it fills; `SEP` is the frame's separation mode, fixed per evaluation.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn owner_pairs<const SEP: u8>(
-        &mut self,
-        law: &Law,
-        frame: &PairFrame,
-        p: &StateView<'_>,
-        dt: f64,
-        owner: &Owner,
-        slots: std::ops::Range<usize>,
-        list: &ListView<'_>,
-        blk: &mut BlockPairs<'_>,
-        audit: &mut BlockAudit,
-    ) {
-        let first = slots.start;
-        let (jj, shift) = (&list.j[slots.clone()], &list.shift[slots.clone()]);
-        for (l, (&j, &sh)) in jj.iter().zip(shift).enumerate() {
-            let k = first + l;
-            let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
-            let queued = self.push_if_touching::<SEP>(
-                law,
-                frame,
-                p,
-                owner,
-                (j as usize, image, sh),
-                k,
-                0,
-                blk,
-                &mut audit.dropped,
-            );
-            if queued == Some(BATCH) {
-                self.flush::<false>(law, frame, p, dt, blk, audit);
-            }
-        }
-    }
-
-    /// Tests pair slot `k` = (owner i, j, image) for contact. A pair that does not touch has
-    /// its springs dropped (the energy they held is added to `dropped`) and its flags set here,
-    /// and gives `None`; a touching one is queued (with `dest`, its cross ordinal in phase 1)
-    /// and gives the number of queued pairs. `SEP`: `SEP_PLAIN` and `SEP_SHIFTED` are frames
-    /// without a sector (the separation is the plain difference, plus the stored shift);
-    /// `SEP_SECTOR` a sector in a box without periodic axes; `SEP_GENERAL` handles every frame.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn push_if_touching<const SEP: u8>(
-        &mut self,
-        law: &Law,
-        frame: &PairFrame,
-        p: &StateView<'_>,
-        owner: &Owner,
-        (j, image, shift): (usize, i8, u8),
-        k: usize,
-        dest: u32,
-        blk: &mut BlockPairs<'_>,
-        dropped: &mut f64,
-    ) -> Option<usize> {
-        let kl = k - blk.first_pair;
-        let i = owner.i;
-        let x_j = match (SEP, image, &frame.sector) {
-            (SEP_GENERAL | SEP_SECTOR, m, Some(sec)) if m != 0 => sec.rotate(p.pos(j), m as i32),
-            _ => p.pos(j),
-        };
-        let r = match SEP {
-            SEP_PLAIN | SEP_SECTOR => owner.x - x_j,
-            SEP_SHIFTED => (owner.x - x_j) + frame.shifts[shift as usize],
-            _ => frame.separation(owner.x, x_j, shift),
-        };
-        let d2 = r.length_squared();
-        let (a_i, a_j) = (owner.a, p.radius[j]);
-        let sum = a_i + a_j;
-        if d2 >= sum * sum {
-            let dissipated = match blk.springs.get_mut(kl) {
-                Some(s) if *s != DVec3::ZERO => {
-                    let e = energy::dropped_spring(law, *s);
-                    *s = DVec3::ZERO;
-                    e
-                }
-                _ => 0.0,
-            };
-            if let Some(s) = blk.spins.get_mut(kl) {
-                *s = SpinSprings::default();
-            }
-            blk.flags[kl] = if dissipated != 0.0 { FLAG_OPENED } else { 0 };
-            *dropped += dissipated;
-            return None;
-        }
-        let (v_j, w_j) = if SEP == SEP_GENERAL || SEP == SEP_SECTOR {
-            partner_motion(frame, p, j, image)
-        } else {
-            (p.vel(j), p.omega(j))
-        };
-        let (v_i, w_i) = (owner.v, owner.w);
-        let spring = blk.springs.get(kl).copied().unwrap_or(DVec3::ZERO);
-        let dv = v_i - v_j;
-        let (n, b) = (self.inp.len, &mut self.inp);
-        assert!(n < BATCH, "the queue is flushed when full");
-        (b.rx[n], b.ry[n], b.rz[n], b.d2[n]) = (r.x, r.y, r.z, d2);
-        (b.ai[n], b.aj[n]) = (a_i, a_j);
-        (b.dvx[n], b.dvy[n], b.dvz[n]) = (dv.x, dv.y, dv.z);
-        (b.wix[n], b.wiy[n], b.wiz[n]) = (w_i.x, w_i.y, w_i.z);
-        (b.wjx[n], b.wjy[n], b.wjz[n]) = (w_j.x, w_j.y, w_j.z);
-        (b.sx[n], b.sy[n], b.sz[n]) = (spring.x, spring.y, spring.z);
-        (self.slot[n], self.owner[n], self.partner[n], self.image[n]) = (kl as u32, i as u32, j as u32, image);
-        self.dest[n] = dest;
-        b.len += 1;
-        Some(b.len)
-    }
-
-    /// Runs the law on the queued pairs and stores their results: springs, flags, the force on
-    /// i in the slot; then, with `CROSS` (phase 1), everything else in the pair's cross result;
-    /// without, the force and torques summed into both particles and the energy into `audit`.
-    /// Rolling and torsion and the work of prescribed partners are computed per pair.
-    fn flush<const CROSS: bool>(
-        &mut self,
-        law: &Law,
-        frame: &PairFrame,
-        p: &StateView<'_>,
-        dt: f64,
-        blk: &mut BlockPairs<'_>,
-        audit: &mut BlockAudit,
-    ) {
-        if self.inp.len == 0 {
-            return;
-        }
-        batch::evaluate(law, dt, &self.inp, &mut self.out);
-        let o = &self.out;
-        let spin = law.has_spin_resistance();
-        for l in 0..self.inp.len.min(BATCH) {
-            let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
-            let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
-            let mut torque_i = DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]);
-            let mut torque_j = DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]);
-            let mut work = 0.0;
-            if spin || (p.any_prescribed && (p.inv_mass[i] == 0.0 || p.inv_mass[j] == 0.0)) {
-                let n = DVec3::new(o.nx[l], o.ny[l], o.nz[l]);
-                let g = Geometry { n, overlap: o.overlap[l], lever_i: o.lever_i[l], lever_j: o.lever_j[l] };
-                let (v_j, w_j) = partner_motion(frame, p, j, self.image[l]);
-                work = prescribed_work(p, (i, j), &g, f, v_j, w_j, dt);
-                if let Some(s) = blk.spins.get_mut(kl) {
-                    let a_red = reduced_radius(p.radius[i], p.radius[j]);
-                    let fn_n = (o.fn_mag[l] * n).dot(n);
-                    let t = law.spin_torque(&g, a_red, p.omega(i) - w_j, fn_n, s, dt);
-                    torque_i += t;
-                    torque_j -= t;
-                }
-            }
-            if let Some(s) = blk.springs.get_mut(kl) {
-                *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
-            }
-            blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
-            if blk.store_results {
-                blk.results[kl] = f;
-            }
-            if CROSS {
-                blk.cross[self.dest[l] as usize] = CrossResult {
-                    touching: true,
-                    image: self.image[l],
-                    force: f,
-                    torque_i,
-                    torque_j,
-                    dissipated: o.dissipated[l],
-                    work,
-                    dropped: 0.0,
-                };
-            } else {
-                let (il, jl) = (i - blk.first, j - blk.first);
-                blk.force[il] += f;
-                blk.torque[il] += torque_i;
-                add_partner_side(frame, self.image[l], f, torque_j, &mut blk.force[jl], &mut blk.torque[jl]);
-                audit.dissipated += o.dissipated[l];
-                audit.work += work;
-            }
-        }
-        self.inp.len = 0;
-    }
-}
-
-/// Work done on a touching pair by a prescribed partner over the step [J]: the force on i, `f`,
-/// times the velocity of that partner's material at the contact point (j's image moving with
-/// `v_j`, `w_j`); zero when both are free.
-#[inline]
-fn prescribed_work(
-    p: &StateView<'_>,
-    (i, j): (usize, usize),
-    g: &Geometry,
-    f: DVec3,
-    v_j: DVec3,
-    w_j: DVec3,
-    dt: f64,
-) -> f64 {
-    if p.inv_mass[j] == 0.0 {
-        f.dot(v_j + g.lever_j * w_j.cross(g.n)) * dt
-    } else if p.inv_mass[i] == 0.0 {
-        -f.dot(p.vel(i) - g.lever_i * p.omega(i).cross(g.n)) * dt
-    } else {
-        0.0
-    }
 }

@@ -1,0 +1,583 @@
+//! The pair loop of a force evaluation: each range's pairs tested for contact, the touching
+//! ones queued for the batched law (`contact::batch`), and its results summed into both
+//! particles in slot order (ARCHITECTURE.md, "Force evaluation").
+
+use glam::DVec3;
+
+use crate::boundary::{PeriodicBox, Sector};
+use crate::contact::batch::{self, BATCH, BatchIn, BatchOut};
+use crate::contact::{Geometry, Law, SpinSprings, energy, reduced_radius};
+use crate::neighbor::{FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, Ranges, shift_vectors};
+
+/// The particle state a force evaluation reads (while it writes forces and torques).
+/// Positions, velocities and spins may be one range's slice only, holding slots from `base`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct StateView<'a> {
+    /// Some particle is glued or fixed (pairs may then take work from a prescribed partner).
+    pub(super) any_prescribed: bool,
+    pub(super) pos: &'a [DVec3],
+    pub(super) vel: &'a [DVec3],
+    pub(super) omega: &'a [DVec3],
+    /// Slot of `vel[0]` and `omega[0]`.
+    pub(super) base: usize,
+    pub(super) radius: &'a [f64],
+    pub(super) inv_mass: &'a [f64],
+}
+
+impl StateView<'_> {
+    #[inline(always)]
+    pub(super) fn pos(&self, i: usize) -> DVec3 {
+        self.pos[i - self.base]
+    }
+
+    #[inline(always)]
+    pub(super) fn vel(&self, i: usize) -> DVec3 {
+        self.vel[i - self.base]
+    }
+
+    #[inline(always)]
+    pub(super) fn omega(&self, i: usize) -> DVec3 {
+        self.omega[i - self.base]
+    }
+}
+
+/// `push_if_touching` modes: any frame; no sector and no periodic axis; no sector, a periodic
+/// box (the pair's stored shift).
+pub(super) const SEP_GENERAL: u8 = 0;
+pub(super) const SEP_PLAIN: u8 = 1;
+pub(super) const SEP_SHIFTED: u8 = 2;
+/// A sector in a box without periodic axes (the split-bottom cells): images rotated, the
+/// separation the plain difference (the minimum image of such a box changes nothing).
+pub(super) const SEP_SECTOR: u8 = 3;
+
+/// The owner of the pairs being tested, read once for its whole row.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Owner {
+    pub(super) i: usize,
+    pub(super) x: DVec3,
+    /// Radius [m].
+    pub(super) a: f64,
+    pub(super) v: DVec3,
+    pub(super) w: DVec3,
+}
+
+impl Owner {
+    #[inline(always)]
+    pub(super) fn of(p: &StateView<'_>, i: usize) -> Self {
+        Self { i, x: p.pos(i), a: p.radius[i], v: p.vel(i), w: p.omega(i) }
+    }
+}
+
+/// The pair list's slot arrays as the pair loop reads them.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ListView<'a> {
+    pub(super) i: &'a [u32],
+    pub(super) row: &'a [u32],
+    pub(super) j: &'a [u32],
+    pub(super) image: &'a [i8],
+    pub(super) shift: &'a [u8],
+}
+
+/// What a cross pair (owner and partner in different ranges) produced, kept from phase 1 for
+/// the sums of phase 2.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CrossResult {
+    pub touching: bool,
+    /// Image of the partner (its force and torque are rotated back by −image Θ).
+    pub image: i8,
+    /// Force on i [N]; torques on i and j [N m] (j's in i's frame).
+    pub force: DVec3,
+    pub torque_i: DVec3,
+    pub torque_j: DVec3,
+    /// Energy the contact dissipated and the work of a prescribed partner [J] (touching).
+    pub dissipated: f64,
+    pub work: f64,
+    /// Energy of the springs dropped as the contact opened [J] (not touching).
+    pub dropped: f64,
+}
+
+/// A block's energy audit [J], each part summed in slot order: dissipated by touching contacts
+/// and walls, work of walls and prescribed partners, springs dropped by opening contacts.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct BlockAudit {
+    pub(super) dissipated: f64,
+    pub(super) work: f64,
+    pub(super) dropped: f64,
+}
+
+/// Adds a pair's force and j's torque (both in i's frame) to the partner's sums `f`, `t`:
+/// the force with the opposite sign, both rotated back by −image Θ across a sector face.
+#[inline(always)]
+pub(super) fn add_partner_side(
+    frame: &PairFrame,
+    image: i8,
+    force: DVec3,
+    torque_j: DVec3,
+    f: &mut DVec3,
+    t: &mut DVec3,
+) {
+    match (image, &frame.sector) {
+        (0, _) | (_, None) => {
+            *f -= force;
+            *t += torque_j;
+        }
+        (m, Some(sec)) => {
+            let back = -(m as i32);
+            *f -= sec.rotate(force, back);
+            *t += sec.rotate(torque_j, back);
+        }
+    }
+}
+
+/// The periodicity a pair is evaluated in.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PairFrame {
+    pub(super) pbc: PeriodicBox,
+    pub(super) sector: Option<Sector>,
+    /// How a pair's separation is resolved: the plain difference (no periodic axis), plus the
+    /// pair's stored periodic shift (periodic box without a sector), or the minimum image.
+    pub(super) separation: Separation,
+    /// The vector of every `shift_code` [m].
+    pub(super) shifts: [DVec3; 27],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Separation {
+    Plain,
+    Shifted,
+    MinImage,
+}
+
+impl PairFrame {
+    pub(super) fn new(pbc: PeriodicBox, sector: Option<Sector>) -> Self {
+        let separation = match (pbc.any_periodic(), sector.is_some()) {
+            (false, _) => Separation::Plain,
+            (true, false) => Separation::Shifted,
+            (true, true) => Separation::MinImage,
+        };
+        Self { pbc, sector, separation, shifts: shift_vectors(pbc.len) }
+    }
+
+    /// r_i − x_j resolved to the minimum image; `shift` is the pair's `shift_code`. The stored
+    /// shift gives the same bits as `min_image` (x − L is x + (−L)), without its tests.
+    #[inline(always)]
+    fn separation(&self, x_i: DVec3, x_j: DVec3, shift: u8) -> DVec3 {
+        match self.separation {
+            Separation::Plain => x_i - x_j,
+            Separation::Shifted => (x_i - x_j) + self.shifts[shift as usize],
+            Separation::MinImage => self.pbc.min_image(x_i - x_j),
+        }
+    }
+}
+
+/// The per-pair arrays of one range's owners (slots from `first_pair`), the force and torque
+/// sums of its particles (slots from `first`; empty in phase 1) and the results of its cross
+/// pairs (phase 1 only).
+pub(super) struct BlockPairs<'a> {
+    /// Tangential springs (empty without friction and spin resistance).
+    pub(super) springs: &'a mut [DVec3],
+    /// Rolling and torsion springs (empty without spin resistance).
+    pub(super) spins: &'a mut [SpinSprings],
+    pub(super) flags: &'a mut [u8],
+    pub(super) results: &'a mut [DVec3],
+    /// Store each touching pair's force in `results` (only for an evaluation whose results can
+    /// be looked at: not one fused with the next step of `steps`, which nothing reads).
+    pub(super) store_results: bool,
+    pub(super) force: &'a mut [DVec3],
+    pub(super) torque: &'a mut [DVec3],
+    pub(super) cross: &'a mut [CrossResult],
+    pub(super) first_pair: usize,
+    pub(super) first: usize,
+}
+
+thread_local! {
+    /// Each worker thread's queue of touching pairs (about 21 KB, kept rather than zeroed anew
+    /// for every block).
+    pub(super) static PENDING: std::cell::RefCell<PendingPairs> = std::cell::RefCell::new(PendingPairs::default());
+}
+
+/// Touching pairs waiting for the batched law, in slot order.
+pub(super) struct PendingPairs {
+    pub(super) inp: BatchIn,
+    pub(super) out: BatchOut,
+    /// Pair slot (relative to the range), owner i, partner j, j's image and (phase 1) the cross
+    /// ordinal (relative to the range) of each lane.
+    pub(super) slot: [u32; BATCH],
+    pub(super) owner: [u32; BATCH],
+    pub(super) partner: [u32; BATCH],
+    pub(super) image: [i8; BATCH],
+    pub(super) dest: [u32; BATCH],
+    /// A block's local pair slots (relative to the range), touching and not (`classify`).
+    pub(super) touch: Vec<u32>,
+    pub(super) apart: Vec<u32>,
+}
+
+impl Default for PendingPairs {
+    fn default() -> Self {
+        Self {
+            inp: BatchIn::default(),
+            out: BatchOut::default(),
+            slot: [0; BATCH],
+            owner: [0; BATCH],
+            partner: [0; BATCH],
+            image: [0; BATCH],
+            dest: [0; BATCH],
+            touch: Vec::new(),
+            apart: Vec::new(),
+        }
+    }
+}
+
+/// Velocity and spin of partner `j` as pair partner: its image rotated by `image` Θ (the
+/// position is rotated where the contact is tested).
+#[inline(always)]
+fn partner_motion(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> (DVec3, DVec3) {
+    match (image, &frame.sector) {
+        (0, _) | (_, None) => (p.vel(j), p.omega(j)),
+        (k, Some(sec)) => (sec.rotate(p.vel(j), k as i32), sec.rotate(p.omega(j), k as i32)),
+    }
+}
+
+impl PendingPairs {
+    /// Phase 2 for the owners `owners` of a range: their local pairs, and their cross pairs
+    /// (results from phase 1) at their place in the owners' sums. Three passes: every local
+    /// slot tested for contact without a branch on the outcome (`classify`); the touching
+    /// ones through the batched law, in slot order; the others' springs dropped.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn block<const SEP: u8>(
+        &mut self,
+        law: &Law,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        dt: f64,
+        owners: std::ops::Range<usize>,
+        list: &ListView<'_>,
+        ranges: &Ranges,
+        cross: &[CrossResult],
+        blk: &mut BlockPairs<'_>,
+        audit: &mut BlockAudit,
+    ) {
+        let (mut touch, mut apart) = (std::mem::take(&mut self.touch), std::mem::take(&mut self.apart));
+        let slots = list.row[owners.start] as usize..list.row[owners.end] as usize;
+        let (nt, na) =
+            classify::<SEP>(frame, p, list, &ranges.cross_start, slots, blk.first_pair, &mut touch, &mut apart);
+        let (touch_s, apart_s) = (&touch[..nt], &apart[..na]);
+        // The owners with cross pairs, where their sums take the cross results.
+        let co = &ranges.cross_owners;
+        let c0 = co.partition_point(|&a| (a as usize) < owners.start);
+        let c1 = co.partition_point(|&a| (a as usize) < owners.end);
+        let (mut t, mut u) = (0, 0);
+        for &x in &co[c0..c1] {
+            let x = x as usize;
+            let end = (list.row[x + 1] as usize - blk.first_pair) as u32;
+            let stop = t + touch_s[t..].partition_point(|&k| k < end);
+            self.queue_slots::<SEP>(law, frame, p, dt, list, &touch_s[t..stop], blk, audit);
+            t = stop;
+            self.flush::<false>(law, frame, p, dt, blk, audit);
+            let (cs, ce) = (ranges.cross_start[x] as usize, list.row[x + 1] as usize);
+            let first_ord = ranges.cross_ord[x] as usize;
+            let xs = &cross[first_ord..first_ord + (ce - cs)];
+            for c in xs.iter().filter(|c| c.touching) {
+                blk.force[x - blk.first] += c.force;
+                blk.torque[x - blk.first] += c.torque_i;
+                audit.dissipated += c.dissipated;
+                audit.work += c.work;
+            }
+            let stop = u + apart_s[u..].partition_point(|&k| k < end);
+            for &k in &apart_s[u..stop] {
+                open_pair(law, k as usize, blk, &mut audit.dropped);
+            }
+            u = stop;
+            for c in xs.iter().filter(|c| !c.touching) {
+                audit.dropped += c.dropped;
+            }
+        }
+        self.queue_slots::<SEP>(law, frame, p, dt, list, &touch_s[t..], blk, audit);
+        self.flush::<false>(law, frame, p, dt, blk, audit);
+        for &k in &apart_s[u..] {
+            open_pair(law, k as usize, blk, &mut audit.dropped);
+        }
+        (self.touch, self.apart) = (touch, apart);
+    }
+
+    /// Queues the touching local pair slots `slots` (relative to the range), flushing the queue
+    /// when it fills. The inner loop takes at most as many as the queue has room for, so that
+    /// it holds no call (a call clobbers every vector register).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn queue_slots<const SEP: u8>(
+        &mut self,
+        law: &Law,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        dt: f64,
+        list: &ListView<'_>,
+        slots: &[u32],
+        blk: &mut BlockPairs<'_>,
+        audit: &mut BlockAudit,
+    ) {
+        let mut s = 0;
+        while s < slots.len() {
+            let stop = slots.len().min(s + (BATCH - self.inp.len));
+            for &kl in &slots[s..stop] {
+                let k = kl as usize + blk.first_pair;
+                let (i, j) = (list.i[k] as usize, list.j[k] as usize);
+                let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
+                let owner = Owner::of(p, i);
+                let r = separation::<SEP>(frame, owner.x, partner_position::<SEP>(frame, p, j, image), list.shift[k]);
+                self.queue::<SEP>(frame, p, &owner, (j, image), r, kl as usize, 0, blk);
+            }
+            s = stop;
+            if self.inp.len == BATCH {
+                self.flush::<false>(law, frame, p, dt, blk, audit);
+            }
+        }
+    }
+
+    /// Tests pair slot `k` = (owner i, j, image) for contact, with a branch on the outcome
+    /// (phase 1's cross pairs, a few per cent of the list; phase 2 uses `block`). A pair that does not touch has
+    /// its springs dropped (the energy they held is added to `dropped`) and its flags set here,
+    /// and gives `None`; a touching one is queued (with `dest`, its cross ordinal in phase 1)
+    /// and gives the number of queued pairs. `SEP`: `SEP_PLAIN` and `SEP_SHIFTED` are frames
+    /// without a sector (the separation is the plain difference, plus the stored shift);
+    /// `SEP_SECTOR` a sector in a box without periodic axes; `SEP_GENERAL` handles every frame.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn push_if_touching<const SEP: u8>(
+        &mut self,
+        law: &Law,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        owner: &Owner,
+        (j, image, shift): (usize, i8, u8),
+        k: usize,
+        dest: u32,
+        blk: &mut BlockPairs<'_>,
+        dropped: &mut f64,
+    ) -> Option<usize> {
+        let kl = k - blk.first_pair;
+        let r = separation::<SEP>(frame, owner.x, partner_position::<SEP>(frame, p, j, image), shift);
+        let d2 = r.length_squared();
+        let sum = owner.a + p.radius[j];
+        if d2 >= sum * sum {
+            open_pair(law, kl, blk, dropped);
+            return None;
+        }
+        self.queue::<SEP>(frame, p, owner, (j, image), r, kl, dest, blk);
+        Some(self.inp.len)
+    }
+
+    /// Queues the touching pair in range slot `kl` of `owner` and partner `j` (at `image`), whose
+    /// resolved separation is `r`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn queue<const SEP: u8>(
+        &mut self,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        owner: &Owner,
+        (j, image): (usize, i8),
+        r: DVec3,
+        kl: usize,
+        dest: u32,
+        blk: &BlockPairs<'_>,
+    ) {
+        let d2 = r.length_squared();
+        let (a_i, a_j) = (owner.a, p.radius[j]);
+        let (v_j, w_j) = if SEP == SEP_GENERAL || SEP == SEP_SECTOR {
+            partner_motion(frame, p, j, image)
+        } else {
+            (p.vel(j), p.omega(j))
+        };
+        let (v_i, w_i) = (owner.v, owner.w);
+        let spring = blk.springs.get(kl).copied().unwrap_or(DVec3::ZERO);
+        let dv = v_i - v_j;
+        let (n, b) = (self.inp.len, &mut self.inp);
+        assert!(n < BATCH, "the queue is flushed when full");
+        (b.rx[n], b.ry[n], b.rz[n], b.d2[n]) = (r.x, r.y, r.z, d2);
+        (b.ai[n], b.aj[n]) = (a_i, a_j);
+        (b.dvx[n], b.dvy[n], b.dvz[n]) = (dv.x, dv.y, dv.z);
+        (b.wix[n], b.wiy[n], b.wiz[n]) = (w_i.x, w_i.y, w_i.z);
+        (b.wjx[n], b.wjy[n], b.wjz[n]) = (w_j.x, w_j.y, w_j.z);
+        (b.sx[n], b.sy[n], b.sz[n]) = (spring.x, spring.y, spring.z);
+        (self.slot[n], self.owner[n], self.partner[n], self.image[n]) = (kl as u32, owner.i as u32, j as u32, image);
+        self.dest[n] = dest;
+        b.len += 1;
+    }
+
+    /// Runs the law on the queued pairs and stores their results: springs, flags, the force on
+    /// i in the slot; then, with `CROSS` (phase 1), everything else in the pair's cross result;
+    /// without, the force and torques summed into both particles and the energy into `audit`.
+    /// Rolling and torsion and the work of prescribed partners are computed per pair.
+    pub(super) fn flush<const CROSS: bool>(
+        &mut self,
+        law: &Law,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        dt: f64,
+        blk: &mut BlockPairs<'_>,
+        audit: &mut BlockAudit,
+    ) {
+        if self.inp.len == 0 {
+            return;
+        }
+        batch::evaluate(law, dt, &self.inp, &mut self.out);
+        let o = &self.out;
+        let spin = law.has_spin_resistance();
+        for l in 0..self.inp.len.min(BATCH) {
+            let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
+            let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
+            let mut torque_i = DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]);
+            let mut torque_j = DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]);
+            let mut work = 0.0;
+            if spin || (p.any_prescribed && (p.inv_mass[i] == 0.0 || p.inv_mass[j] == 0.0)) {
+                let n = DVec3::new(o.nx[l], o.ny[l], o.nz[l]);
+                let g = Geometry { n, overlap: o.overlap[l], lever_i: o.lever_i[l], lever_j: o.lever_j[l] };
+                let (v_j, w_j) = partner_motion(frame, p, j, self.image[l]);
+                work = prescribed_work(p, (i, j), &g, f, v_j, w_j, dt);
+                if let Some(s) = blk.spins.get_mut(kl) {
+                    let a_red = reduced_radius(p.radius[i], p.radius[j]);
+                    let fn_n = (o.fn_mag[l] * n).dot(n);
+                    let t = law.spin_torque(&g, a_red, p.omega(i) - w_j, fn_n, s, dt);
+                    torque_i += t;
+                    torque_j -= t;
+                }
+            }
+            if let Some(s) = blk.springs.get_mut(kl) {
+                *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
+            }
+            blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
+            if blk.store_results {
+                blk.results[kl] = f;
+            }
+            if CROSS {
+                blk.cross[self.dest[l] as usize] = CrossResult {
+                    touching: true,
+                    image: self.image[l],
+                    force: f,
+                    torque_i,
+                    torque_j,
+                    dissipated: o.dissipated[l],
+                    work,
+                    dropped: 0.0,
+                };
+            } else {
+                let (il, jl) = (i - blk.first, j - blk.first);
+                blk.force[il] += f;
+                blk.torque[il] += torque_i;
+                add_partner_side(frame, self.image[l], f, torque_j, &mut blk.force[jl], &mut blk.torque[jl]);
+                audit.dissipated += o.dissipated[l];
+                audit.work += work;
+            }
+        }
+        self.inp.len = 0;
+    }
+}
+
+/// Position of partner `j` at `image` (rotated by `image` Θ across a sector face).
+#[inline(always)]
+fn partner_position<const SEP: u8>(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> DVec3 {
+    match (SEP, image, &frame.sector) {
+        (SEP_GENERAL | SEP_SECTOR, m, Some(sec)) if m != 0 => sec.rotate(p.pos(j), m as i32),
+        _ => p.pos(j),
+    }
+}
+
+/// x_i − x_j resolved for mode `SEP` (`shift`: the pair's `shift_code`).
+#[inline(always)]
+fn separation<const SEP: u8>(frame: &PairFrame, x_i: DVec3, x_j: DVec3, shift: u8) -> DVec3 {
+    match SEP {
+        SEP_PLAIN | SEP_SECTOR => x_i - x_j,
+        SEP_SHIFTED => (x_i - x_j) + frame.shifts[shift as usize],
+        _ => frame.separation(x_i, x_j, shift),
+    }
+}
+
+/// A listed pair (range slot `kl`) that does not touch: its springs are dropped (the energy
+/// they held added to `dropped`) and its flags set.
+#[inline(always)]
+fn open_pair(law: &Law, kl: usize, blk: &mut BlockPairs<'_>, dropped: &mut f64) {
+    let dissipated = match blk.springs.get_mut(kl) {
+        Some(s) if *s != DVec3::ZERO => {
+            let e = energy::dropped_spring(law, *s);
+            *s = DVec3::ZERO;
+            e
+        }
+        _ => 0.0,
+    };
+    if let Some(s) = blk.spins.get_mut(kl) {
+        *s = SpinSprings::default();
+    }
+    blk.flags[kl] = if dissipated != 0.0 { FLAG_OPENED } else { 0 };
+    *dropped += dissipated;
+}
+
+/// Sorts the local pair slots `slots` (cross slots, those from `cross_start` of their owner on,
+/// go to neither) into touching ones, `touch[..nt]`, and the others, `apart[..na]`, as slots
+/// relative to the range (`first_pair`), ascending; returns (nt, na). No branch depends on
+/// the contact test, whose outcome a branch predictor cannot guess in a dense packing.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn classify<const SEP: u8>(
+    frame: &PairFrame,
+    p: &StateView<'_>,
+    list: &ListView<'_>,
+    cross_start: &[u32],
+    slots: std::ops::Range<usize>,
+    first_pair: usize,
+    touch: &mut Vec<u32>,
+    apart: &mut Vec<u32>,
+) -> (usize, usize) {
+    if touch.len() < slots.len() {
+        touch.resize(slots.len(), 0);
+        apart.resize(slots.len(), 0);
+    }
+    if slots.is_empty() {
+        return (0, 0);
+    }
+    let (touch, apart) = (&mut touch[..slots.len()], &mut apart[..slots.len()]);
+    let (mut nt, mut na) = (0, 0);
+    let (ii, jj, shift) = (&list.i[slots.clone()], &list.j[slots.clone()], &list.shift[slots.clone()]);
+    for (l, ((&i, &j), &sh)) in ii.iter().zip(jj).zip(shift).enumerate() {
+        let k = slots.start + l;
+        let i = i as usize;
+        let local = k < cross_start[i] as usize;
+        // A cross slot's partner lies in another range: the owner stands in for it.
+        let j = if local { j as usize } else { i };
+        let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
+        let r = separation::<SEP>(frame, p.pos(i), partner_position::<SEP>(frame, p, j, image), sh);
+        let d2 = r.length_squared();
+        let sum = p.radius[i] + p.radius[j];
+        // The same test as `push_if_touching` (a NaN separation counts as touching there too).
+        let apart_now = d2 >= sum * sum;
+        let touching = !apart_now;
+        let kl = (k - first_pair) as u32;
+        touch[nt.min(slots.len() - 1)] = kl;
+        apart[na.min(slots.len() - 1)] = kl;
+        nt += (touching & local) as usize;
+        na += (!touching & local) as usize;
+    }
+    (nt, na)
+}
+
+/// Work done on a touching pair by a prescribed partner over the step [J]: the force on i, `f`,
+/// times the velocity of that partner's material at the contact point (j's image moving with
+/// `v_j`, `w_j`); zero when both are free.
+#[inline]
+pub(super) fn prescribed_work(
+    p: &StateView<'_>,
+    (i, j): (usize, usize),
+    g: &Geometry,
+    f: DVec3,
+    v_j: DVec3,
+    w_j: DVec3,
+    dt: f64,
+) -> f64 {
+    if p.inv_mass[j] == 0.0 {
+        f.dot(v_j + g.lever_j * w_j.cross(g.n)) * dt
+    } else if p.inv_mass[i] == 0.0 {
+        -f.dot(p.vel(i) - g.lever_i * p.omega(i).cross(g.n)) * dt
+    } else {
+        0.0
+    }
+}
