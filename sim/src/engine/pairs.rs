@@ -259,13 +259,17 @@ impl PendingPairs {
     ) {
         let (mut touch, mut apart) = (std::mem::take(&mut self.touch), std::mem::take(&mut self.apart));
         let slots = list.row[owners.start] as usize..list.row[owners.end] as usize;
-        let (nt, na) =
-            classify::<SEP>(frame, p, list, &ranges.cross_start, slots, blk.first_pair, &mut touch, &mut apart);
-        let (touch_s, apart_s) = (&touch[..nt], &apart[..na]);
-        // The owners with cross pairs, where their sums take the cross results.
+        // The owners with cross pairs, where their sums take the cross results (a block
+        // without any has only local slots).
         let co = &ranges.cross_owners;
         let c0 = co.partition_point(|&a| (a as usize) < owners.start);
         let c1 = co.partition_point(|&a| (a as usize) < owners.end);
+        let (nt, na) = if c0 < c1 {
+            classify::<SEP, true>(frame, p, list, &ranges.cross_start, slots, blk.first_pair, &mut touch, &mut apart)
+        } else {
+            classify::<SEP, false>(frame, p, list, &ranges.cross_start, slots, blk.first_pair, &mut touch, &mut apart)
+        };
+        let (touch_s, apart_s) = (&touch[..nt], &apart[..na]);
         let (mut t, mut u) = (0, 0);
         for &x in &co[c0..c1] {
             let x = x as usize;
@@ -405,6 +409,35 @@ impl PendingPairs {
         b.len += 1;
     }
 
+    /// The results of the queued lanes stored and summed as `flush` does, for the common case
+    /// that needs nothing beyond the batched law: free particles only, no spin resistance, no
+    /// sector (a loop without the rare paths, which would hold registers for every lane).
+    #[inline(always)]
+    fn scatter_free(&self, blk: &mut BlockPairs<'_>, audit: &mut BlockAudit) {
+        let o = &self.out;
+        for l in 0..self.inp.len.min(BATCH) {
+            let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
+            let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
+            let torque_i = DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]);
+            let torque_j = DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]);
+            if let Some(s) = blk.springs.get_mut(kl) {
+                *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
+            }
+            blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
+            if blk.store_results {
+                blk.results[kl] = f;
+            }
+            let (il, jl) = (i - blk.first, j - blk.first);
+            blk.force[il] += f;
+            blk.torque[il] += torque_i;
+            blk.force[jl] -= f;
+            blk.torque[jl] += torque_j;
+            audit.dissipated += o.dissipated[l];
+            // As `flush` (the work of a free pair is +0.0, which a sum of −0.0 would change).
+            audit.work += 0.0;
+        }
+    }
+
     /// Runs the law on the queued pairs and stores their results: springs, flags, the force on
     /// i in the slot; then, with `CROSS` (phase 1), everything else in the pair's cross result;
     /// without, the force and torques summed into both particles and the energy into `audit`.
@@ -424,6 +457,11 @@ impl PendingPairs {
         batch::evaluate(law, dt, &self.inp, &mut self.out);
         let o = &self.out;
         let spin = law.has_spin_resistance();
+        if !CROSS && !spin && !p.any_prescribed && frame.sector.is_none() {
+            self.scatter_free(blk, audit);
+            self.inp.len = 0;
+            return;
+        }
         for l in 0..self.inp.len.min(BATCH) {
             let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
             let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
@@ -518,7 +556,7 @@ fn open_pair(law: &Law, kl: usize, blk: &mut BlockPairs<'_>, dropped: &mut f64) 
 /// the contact test, whose outcome a branch predictor cannot guess in a dense packing.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn classify<const SEP: u8>(
+fn classify<const SEP: u8, const CROSS: bool>(
     frame: &PairFrame,
     p: &StateView<'_>,
     list: &ListView<'_>,
@@ -541,7 +579,7 @@ fn classify<const SEP: u8>(
     for (l, ((&i, &j), &sh)) in ii.iter().zip(jj).zip(shift).enumerate() {
         let k = slots.start + l;
         let i = i as usize;
-        let local = k < cross_start[i] as usize;
+        let local = !CROSS || k < cross_start[i] as usize;
         // A cross slot's partner lies in another range: the owner stands in for it.
         let j = if local { j as usize } else { i };
         let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
