@@ -13,6 +13,12 @@ use shearcell_sim::state::{Kind, Particles};
 
 /// A bed poured on a floor moving at 0.05 m/s: gravity, damping, friction, a driven wall.
 fn sheared_bed(steps_per_tc: f64) -> Simulation {
+    bed(steps_per_tc, false)
+}
+
+/// The bed of `sheared_bed`; with `layer_driven` its bottom layer is prescribed, moving at
+/// 0.05 m/s, over a floor at rest: the bed is then sheared through pair contacts only.
+fn bed(steps_per_tc: f64, layer_driven: bool) -> Simulation {
     let mut rng = Rng::seed_from(5);
     let mut p = Particles::default();
     let n = 8;
@@ -20,22 +26,20 @@ fn sheared_bed(steps_per_tc: f64) -> Simulation {
     for k in 0..n * n * 5 {
         let c = DVec3::new((k % n) as f64 + 0.5, ((k / n) % n) as f64 + 0.5, (k / (n * n)) as f64 + 0.5);
         let a = rng.uniform_in(0.7333e-3, 1.4667e-3);
-        p.push(
-            k as u32,
-            c * spacing,
-            DVec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.05,
-            DVec3::ZERO,
-            a,
-            RHO,
-            Kind::Free,
-        );
+        let v = DVec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.05;
+        if layer_driven && k < n * n {
+            p.push(k as u32, c * spacing, DVec3::new(0.05, 0.0, 0.0), DVec3::ZERO, a, RHO, Kind::Prescribed);
+        } else {
+            p.push(k as u32, c * spacing, v, DVec3::ZERO, a, RHO, Kind::Free);
+        }
     }
     let m = p.mass.iter().copied().fold(f64::INFINITY, f64::min);
     let pr = params(100.0, 0.002, 0.5, true);
     let dt = contact_duration(pr.kn, pr.gamma_n, reduced_mass(m, m)).unwrap() / steps_per_tc;
     let pbc =
         PeriodicBox::new(DVec3::ZERO, DVec3::new(n as f64 * spacing, n as f64 * spacing, 1.0), [true, true, false]);
-    sim_of(p, &pr, dt, DVec3::new(0.0, 0.0, -9.81), vec![floor(DVec3::new(0.05, 0.0, 0.0))], pbc)
+    let floor_v = if layer_driven { DVec3::ZERO } else { DVec3::new(0.05, 0.0, 0.0) };
+    sim_of(p, &pr, dt, DVec3::new(0.0, 0.0, -9.81), vec![floor(floor_v)], pbc)
 }
 
 /// Runs for `t_end` seconds and returns (|residual|, dissipated, work of gravity, of walls).
@@ -58,6 +62,26 @@ fn residual_is_small_against_the_energy_flows_of_a_sheared_bed() {
     // First order in dt (the dashpots see half-step velocities; see residual_shrinks_with_dt):
     // measured 1.4e-2 of the flows at t_c/dt = 50.
     assert!(res < 2e-2 * scale, "residual {res:e} vs flows {scale:e}");
+}
+
+/// The work of prescribed contact partners (a moving layer of particles instead of a wall) is
+/// counted with the work of the walls: it is what drives the bed, and the residual stays the
+/// integration error. Zeroing that work in the pair loop fails this.
+#[test]
+fn residual_is_small_when_a_prescribed_layer_drives_the_bed() {
+    // The audit starts once the bed has settled on the layer, so that the layer's work is the
+    // main flow rather than the fall of the poured particles.
+    let mut sim = bed(50.0, true);
+    while sim.time < 0.06 {
+        sim.step();
+    }
+    let (res, diss, wg, ww) = audit(sim, 0.16);
+    assert!(diss > 0.0 && ww > 0.0, "flows present: D {diss:e}, Wg {wg:e}, W {ww:e}");
+    let scale = diss + wg + ww.abs();
+    eprintln!("prescribed layer: residual {res:.3e} J of flows {scale:.3e} J ({:.2e}), work {ww:.3e} J", res / scale);
+    assert!(res < 2e-2 * scale, "residual {res:e} vs flows {scale:e}");
+    // Measured: the residual is 0.13 of the layer's work (it would be about 1 without it).
+    assert!(res < 0.25 * ww, "residual {res:e} against the layer's work {ww:e}");
 }
 
 #[test]

@@ -158,3 +158,48 @@ fn resume_with_rolling_and_torsion_springs_is_bit_identical() {
         );
     }
 }
+
+/// Without friction the pair forces are central, so the only torques are the pairs' rolling and
+/// torsion torques, equal and opposite on the two particles: the total spin Σ I ω of a gas in a
+/// periodic box then keeps its value to round-off through many collisions. A wrong sign of one
+/// component of the torque on j (in the pair loop) fails this.
+#[test]
+fn pair_rolling_and_torsion_torques_conserve_the_total_spin() {
+    use shearcell_sim::boundary::PeriodicBox;
+    use shearcell_sim::rng::Rng;
+    use shearcell_sim::state::{Kind, Particles, sphere_inertia};
+    let mut rng = Rng::seed_from(21);
+    let (n, spacing) = (5, 3.0e-3);
+    let mut p = Particles::default();
+    for k in 0..n * n * n {
+        let c = DVec3::new((k % n) as f64, ((k / n) % n) as f64, (k / (n * n)) as f64);
+        let a = rng.uniform_in(1.2e-3, 1.45e-3);
+        let v = DVec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.2;
+        let w = DVec3::new(rng.normal(), rng.normal(), rng.normal()) * 300.0;
+        p.push(k as u32, (c + 0.5) * spacing, v, w, a, RHO, Kind::Free);
+    }
+    let spin = |s: &Simulation| -> (DVec3, f64) {
+        let q = &s.particles;
+        (0..q.len()).fold((DVec3::ZERO, 0.0), |(l, m), i| {
+            let iw = q.omega[i] * sphere_inertia(q.mass[i], q.radius[i]);
+            (l + iw, m + iw.length())
+        })
+    };
+    let mut pr = params(100.0, 0.002, 0.0, true);
+    pr.rolling = Some(ResistanceParams { k: 30.0, gamma: 1e-4, mu: 0.1 });
+    pr.torsion = Some(ResistanceParams { k: 30.0, gamma: 1e-4, mu: 0.1 });
+    let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(n as f64 * spacing), [true, true, true]);
+    let mut sim = sim_of(p, &pr, 2e-6, DVec3::ZERO, vec![], pbc);
+    let (l0, scale) = spin(&sim);
+    let mut touching = 0;
+    for k in 0..3000 {
+        sim.step();
+        if k % 100 == 0 {
+            touching += sim.contact_count();
+        }
+    }
+    let (l1, scale1) = spin(&sim);
+    assert!(touching > 100, "contacts sampled: {touching}");
+    assert!(scale1 < 0.98 * scale, "the resistance took spin out: {scale:e} -> {scale1:e}");
+    assert!((l1 - l0).length() < 1e-12 * scale, "total spin {l0} -> {l1} (scale {scale:e})");
+}

@@ -207,6 +207,8 @@ pub(super) struct PendingPairs {
     pub(super) partner: [u32; BATCH],
     pub(super) image: [i8; BATCH],
     pub(super) dest: [u32; BATCH],
+    /// Work of a prescribed partner per lane [J] (`extras`).
+    work: [f64; BATCH],
     /// A block's local pair slots (relative to the range), touching and not (`classify`).
     pub(super) touch: Vec<u32>,
     pub(super) apart: Vec<u32>,
@@ -222,6 +224,7 @@ impl Default for PendingPairs {
             partner: [0; BATCH],
             image: [0; BATCH],
             dest: [0; BATCH],
+            work: [0.0; BATCH],
             touch: Vec::new(),
             apart: Vec::new(),
         }
@@ -409,9 +412,8 @@ impl PendingPairs {
         b.len += 1;
     }
 
-    /// The results of the queued lanes stored and summed as `flush` does, for the common case
-    /// that needs nothing beyond the batched law: free particles only, no spin resistance, no
-    /// sector (a loop without the rare paths, which would hold registers for every lane).
+    /// The results of the queued lanes stored and summed as `flush` does, where nothing
+    /// applies beyond the batched law: free particles only, no spin resistance, no sector.
     #[inline(always)]
     fn scatter_free(&self, blk: &mut BlockPairs<'_>, audit: &mut BlockAudit) {
         let o = &self.out;
@@ -438,6 +440,35 @@ impl PendingPairs {
         }
     }
 
+    /// What the lanes of the evaluated queue need beyond the batched law, where it applies
+    /// (`flush`, while the law has spin resistance or some particle is prescribed): the work
+    /// of a prescribed partner into `work`, the rolling and torsion torques added to the law's
+    /// torques (on i and, opposite, on j) in `out`. Apart from the loop that stores and sums
+    /// the lanes, which would otherwise hold registers for these rare paths in every lane.
+    #[inline(never)]
+    fn extras(&mut self, law: &Law, frame: &PairFrame, p: &StateView<'_>, dt: f64, spins: &mut [SpinSprings]) {
+        let spin = law.has_spin_resistance();
+        let o = &mut self.out;
+        for l in 0..self.inp.len.min(BATCH) {
+            let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
+            self.work[l] = 0.0;
+            if spin || p.inv_mass[i] == 0.0 || p.inv_mass[j] == 0.0 {
+                let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
+                let n = DVec3::new(o.nx[l], o.ny[l], o.nz[l]);
+                let g = Geometry { n, overlap: o.overlap[l], lever_i: o.lever_i[l], lever_j: o.lever_j[l] };
+                let (v_j, w_j) = partner_motion(frame, p, j, self.image[l]);
+                self.work[l] = prescribed_work(p, (i, j), &g, f, v_j, w_j, dt);
+                if let Some(s) = spins.get_mut(kl) {
+                    let a_red = reduced_radius(p.radius[i], p.radius[j]);
+                    let fn_n = (o.fn_mag[l] * n).dot(n);
+                    let t = law.spin_torque(&g, a_red, p.omega(i) - w_j, fn_n, s, dt);
+                    (o.tix[l], o.tiy[l], o.tiz[l]) = (o.tix[l] + t.x, o.tiy[l] + t.y, o.tiz[l] + t.z);
+                    (o.tjx[l], o.tjy[l], o.tjz[l]) = (o.tjx[l] - t.x, o.tjy[l] - t.y, o.tjz[l] - t.z);
+                }
+            }
+        }
+    }
+
     /// Runs the law on the queued pairs and stores their results: springs, flags, the force on
     /// i in the slot; then, with `CROSS` (phase 1), everything else in the pair's cross result;
     /// without, the force and torques summed into both particles and the energy into `audit`.
@@ -455,32 +486,23 @@ impl PendingPairs {
             return;
         }
         batch::evaluate(law, dt, &self.inp, &mut self.out);
-        let o = &self.out;
-        let spin = law.has_spin_resistance();
-        if !CROSS && !spin && !p.any_prescribed && frame.sector.is_none() {
+        let extras = law.has_spin_resistance() || p.any_prescribed;
+        if !CROSS && !extras && frame.sector.is_none() {
             self.scatter_free(blk, audit);
             self.inp.len = 0;
             return;
         }
+        if extras {
+            self.extras(law, frame, p, dt, blk.spins);
+        }
+        let o = &self.out;
         for l in 0..self.inp.len.min(BATCH) {
             let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
             let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
-            let mut torque_i = DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]);
-            let mut torque_j = DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]);
-            let mut work = 0.0;
-            if spin || (p.any_prescribed && (p.inv_mass[i] == 0.0 || p.inv_mass[j] == 0.0)) {
-                let n = DVec3::new(o.nx[l], o.ny[l], o.nz[l]);
-                let g = Geometry { n, overlap: o.overlap[l], lever_i: o.lever_i[l], lever_j: o.lever_j[l] };
-                let (v_j, w_j) = partner_motion(frame, p, j, self.image[l]);
-                work = prescribed_work(p, (i, j), &g, f, v_j, w_j, dt);
-                if let Some(s) = blk.spins.get_mut(kl) {
-                    let a_red = reduced_radius(p.radius[i], p.radius[j]);
-                    let fn_n = (o.fn_mag[l] * n).dot(n);
-                    let t = law.spin_torque(&g, a_red, p.omega(i) - w_j, fn_n, s, dt);
-                    torque_i += t;
-                    torque_j -= t;
-                }
-            }
+            let torque_i = DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]);
+            let torque_j = DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]);
+            // Zero for pairs of free particles (the same +0.0 the audit always added).
+            let work = if extras { self.work[l] } else { 0.0 };
             if let Some(s) = blk.springs.get_mut(kl) {
                 *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
             }
