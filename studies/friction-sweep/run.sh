@@ -10,15 +10,19 @@
 #   MUS="0 0.5" studies/friction-sweep/run.sh     # a subset
 #   EXTEND_S=8 studies/friction-sweep/run.sh      # continue finished branches to 8 s of shearing
 #                                                 # (a further part log each; analysis joins them)
-# Environment: RUNS (log folder, default runs/friction-sweep), THREADS (default all cores),
-# NICE (default 0), SKIP_SIM=1 (analysis only).
+# Environment: RUNS (log folder, default runs/friction-sweep), JOBS (branches run at once,
+# default 1), THREADS (threads per branch, default all cores / JOBS), NICE (default 0),
+# SKIP_SIM=1 (analysis only). On 2 cores, JOBS=2 gets more branches through per hour than one
+# branch on both cores (the branches are independent; one thread each scales perfectly,
+# while a step on two threads gains about 1.6x): results/paper-cell.md has the measurement.
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 cd "$root"
 runs=${RUNS:-runs/friction-sweep}
 shear_s=${SHEAR_S:-8}
 mus=${MUS:-"0 1.0 0.1 0.01 0.5 0.02 0.2 0.005 0.05"}
-threads=${THREADS:-$(nproc)}
+jobs=${JOBS:-1}
+threads=${THREADS:-$(( $(nproc) / jobs > 0 ? $(nproc) / jobs : 1 ))}
 nice_level=${NICE:-0}
 mkdir -p "$runs"
 log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$runs/timings.log"; }
@@ -34,9 +38,8 @@ if [ -z "${SKIP_SIM:-}" ]; then
     touch "$runs/prepared.done"
     log "prepare done in $(( $(date +%s) - t0 )) s"
   fi
-  for mu in $mus; do
-    base="$runs/mu-$mu"
-    [ -e "$base.done" ] && continue
+  branch() {
+    local mu=$1 base="$runs/mu-$1" t0 last k
     t0=$(date +%s)
     if [ -e "$base.mcap" ]; then
       # Interrupted: continue from the last checkpoint of the newest part.
@@ -45,12 +48,28 @@ if [ -z "${SKIP_SIM:-}" ]; then
       log "mu=$mu: resume $last -> $base.part$((k + 1)).mcap"
       sim resume "$last" --out "$base.part$((k + 1)).mcap"
     else
-      log "mu=$mu: branch, $shear_s s of shearing"
+      log "mu=$mu: branch, $shear_s s of shearing ($threads threads)"
       sim --from "$runs/prepared.mcap" --set contact.mu="$mu" --set split_bottom.shear_time="$shear_s" \
         --out "$base.mcap"
     fi
     touch "$base.done"
     log "mu=$mu done in $(( $(date +%s) - t0 )) s"
+  }
+  # Up to JOBS branches at once. A failed branch stops the script (branches already running
+  # finish on their own); run it again to continue: finished branches are kept.
+  running=0
+  for mu in $mus; do
+    [ -e "$runs/mu-$mu.done" ] && continue
+    if [ "$running" -ge "$jobs" ]; then
+      wait -n
+      running=$((running - 1))
+    fi
+    branch "$mu" &
+    running=$((running + 1))
+  done
+  while [ "$running" -gt 0 ]; do
+    wait -n
+    running=$((running - 1))
   done
   if [ -n "${EXTEND_S:-}" ]; then
     for mu in $mus; do
