@@ -467,7 +467,8 @@ impl Simulation {
     /// Phase 1: the pairs that cross from a range into a later one are evaluated (in chunks of
     /// their owners spread over all workers) and their results kept. Phase 2, each range in parallel: every particle's sum starts from gravity
     /// and the cross pairs where it is j; then the owners of the range, in blocks of
-    /// `OWNER_BLOCK`, evaluate their pairs in slot order (touching ones through the batched law),
+    /// `OWNER_BLOCK`, evaluate their pairs in slot order (`pairs::PendingPairs::block`: the
+    /// contact test of every pair first, then the touching ones through the batched law),
     /// each pair's force going to both particles at once, a cross pair's results taken at its
     /// place in its owner's row; then each particle of the block adds its walls, and takes the
     /// second half kick (its sum is complete: every pair where it is j has a smaller owner).
