@@ -412,23 +412,30 @@ impl PendingPairs {
         b.len += 1;
     }
 
+    /// Lane `l` of the evaluated queue: stores its spring, flags and (where kept) force in its
+    /// slot, and gives its owner i, partner j, the force on i and the torques on i and j.
+    #[inline(always)]
+    fn store_lane(&self, l: usize, blk: &mut BlockPairs<'_>) -> (usize, usize, DVec3, DVec3, DVec3) {
+        let o = &self.out;
+        let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
+        let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
+        if let Some(s) = blk.springs.get_mut(kl) {
+            *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
+        }
+        blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
+        if blk.store_results {
+            blk.results[kl] = f;
+        }
+        (i, j, f, DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]), DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]))
+    }
+
     /// The results of the queued lanes stored and summed as `flush` does, where nothing
     /// applies beyond the batched law: free particles only, no spin resistance, no sector.
     #[inline(always)]
     fn scatter_free(&self, blk: &mut BlockPairs<'_>, audit: &mut BlockAudit) {
         let o = &self.out;
         for l in 0..self.inp.len.min(BATCH) {
-            let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
-            let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
-            let torque_i = DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]);
-            let torque_j = DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]);
-            if let Some(s) = blk.springs.get_mut(kl) {
-                *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
-            }
-            blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
-            if blk.store_results {
-                blk.results[kl] = f;
-            }
+            let (i, j, f, torque_i, torque_j) = self.store_lane(l, blk);
             let (il, jl) = (i - blk.first, j - blk.first);
             blk.force[il] += f;
             blk.torque[il] += torque_i;
@@ -472,7 +479,7 @@ impl PendingPairs {
     /// Runs the law on the queued pairs and stores their results: springs, flags, the force on
     /// i in the slot; then, with `CROSS` (phase 1), everything else in the pair's cross result;
     /// without, the force and torques summed into both particles and the energy into `audit`.
-    /// Rolling and torsion and the work of prescribed partners are computed per pair.
+    /// Rolling and torsion and the work of prescribed partners come from `extras` first.
     pub(super) fn flush<const CROSS: bool>(
         &mut self,
         law: &Law,
@@ -497,19 +504,9 @@ impl PendingPairs {
         }
         let o = &self.out;
         for l in 0..self.inp.len.min(BATCH) {
-            let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
-            let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
-            let torque_i = DVec3::new(o.tix[l], o.tiy[l], o.tiz[l]);
-            let torque_j = DVec3::new(o.tjx[l], o.tjy[l], o.tjz[l]);
+            let (i, j, f, torque_i, torque_j) = self.store_lane(l, blk);
             // Zero for pairs of free particles (the same +0.0 the audit always added).
             let work = if extras { self.work[l] } else { 0.0 };
-            if let Some(s) = blk.springs.get_mut(kl) {
-                *s = DVec3::new(o.sx[l], o.sy[l], o.sz[l]);
-            }
-            blk.flags[kl] = FLAG_TOUCHING | if o.sliding[l] { FLAG_SLIDING } else { 0 };
-            if blk.store_results {
-                blk.results[kl] = f;
-            }
             if CROSS {
                 blk.cross[self.dest[l] as usize] = CrossResult {
                     touching: true,
