@@ -332,7 +332,7 @@ impl PendingPairs {
                 let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
                 let owner = Owner::of(p, i);
                 let r = separation::<SEP>(frame, owner.x, partner_position::<SEP>(frame, p, j, image), list.shift[k]);
-                self.queue::<SEP>(frame, p, &owner, (j, image), r, kl as usize, 0, blk);
+                self.queue::<SEP>(frame, p, &owner, (j, image), (r, r.length_squared()), kl as usize, 0, blk);
             }
             s = stop;
             if self.inp.len == BATCH {
@@ -370,12 +370,12 @@ impl PendingPairs {
             open_pair(law, kl, blk, dropped);
             return None;
         }
-        self.queue::<SEP>(frame, p, owner, (j, image), r, kl, dest, blk);
+        self.queue::<SEP>(frame, p, owner, (j, image), (r, d2), kl, dest, blk);
         Some(self.inp.len)
     }
 
     /// Queues the touching pair in range slot `kl` of `owner` and partner `j` (at `image`), whose
-    /// resolved separation is `r`.
+    /// resolved separation is `r` with squared length `d2`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn queue<const SEP: u8>(
@@ -384,12 +384,11 @@ impl PendingPairs {
         p: &StateView<'_>,
         owner: &Owner,
         (j, image): (usize, i8),
-        r: DVec3,
+        (r, d2): (DVec3, f64),
         kl: usize,
         dest: u32,
         blk: &BlockPairs<'_>,
     ) {
-        let d2 = r.length_squared();
         let (a_i, a_j) = (owner.a, p.radius[j]);
         let (v_j, w_j) = if SEP == SEP_GENERAL || SEP == SEP_SECTOR {
             partner_motion(frame, p, j, image)
