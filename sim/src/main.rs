@@ -368,7 +368,7 @@ fn bench(
     };
     advance(&mut sim, warmup);
     sim.timers = Default::default();
-    let builds0 = sim.pairs.builds;
+    let (builds0, build_s0) = (sim.pairs.builds, sim.pairs.build_seconds);
     let far0 = sim.pairs.far_stats;
     let (mut contacts, mut samples, mut done) = (0u64, 0u64, 0u64);
     let started = std::time::Instant::now();
@@ -421,6 +421,13 @@ fn bench(
         far.kept_steps - far0.kept_steps,
         far.uncovered - far0.uncovered,
         far.over_budget - far0.over_budget
+    );
+    let builds = sim.pairs.builds - builds0;
+    println!(
+        "neighbor time [ms]         {:.2} per build ({} builds, sorts' included), far-mover checks {:.4} per step",
+        1e3 * (sim.pairs.build_seconds - build_s0) / builds.max(1) as f64,
+        builds,
+        1e3 * (far.seconds - far0.seconds) / steps as f64
     );
     println!("memory per particle [B]    {:.0}", sim.memory_bytes() as f64 / n);
     println!(

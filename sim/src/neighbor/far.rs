@@ -59,6 +59,8 @@ pub struct FarStats {
     pub uncovered: u64,
     /// Rebuilds because the checks since the build reached the budget (`PairList::far_budget`).
     pub over_budget: u64,
+    /// Wall time spent in the checks [s].
+    pub seconds: f64,
 }
 
 impl PairList {
@@ -79,6 +81,7 @@ impl PairList {
             self.far_stats.over_budget += 1;
             return false;
         }
+        let started = std::time::Instant::now();
         self.far_since_build += far.len();
         self.far_stats.checked += far.len() as u64;
         self.far_mark.resize(n, false);
@@ -105,6 +108,7 @@ impl PairList {
             self.far_mark[i as usize] = false;
         }
         self.far_cells = far_cells;
+        self.far_stats.seconds += started.elapsed().as_secs_f64();
         if covered {
             self.far_stats.kept_steps += 1;
         } else {

@@ -63,6 +63,8 @@ pub struct PairList {
     pub skin: f64,
     /// Number of builds so far.
     pub builds: u64,
+    /// Wall time spent in the builds so far [s] (for `sim bench`).
+    pub build_seconds: f64,
     /// The last build's cells, for the far-mover check (`far`); None where it cannot be made.
     bins: Option<far::BuildBins>,
     /// Far movers checked since the last build, and the check's scratch (flags, cells).
@@ -364,6 +366,7 @@ impl PairList {
     /// Rebuilds the list from the current positions, carrying springs of surviving pairs.
     /// With a `sector`, particles within reach of a face also appear as images across it.
     pub fn rebuild(&mut self, particles: &Particles, pbc: &PeriodicBox, sector: Option<&Sector>) {
+        let started = std::time::Instant::now();
         let n = particles.len();
         let reach = 2.0 * particles.radius_max() + self.skin;
         // Sites: every particle, plus its images near the sector faces.
@@ -503,6 +506,7 @@ impl PairList {
         self.build_index(n);
         self.ref_pos.clone_from(&particles.pos);
         self.builds += 1;
+        self.build_seconds += started.elapsed().as_secs_f64();
         self.far_since_build = 0;
         self.bins = (sector.is_none() && cell_shifts).then_some(far::BuildBins { cells, grid });
     }
