@@ -123,6 +123,10 @@ enum Command {
         /// evaluation as runs do (the same bits; for measuring what the fusion gains).
         #[arg(long)]
         unfused: bool,
+        /// After the timed steps, also time this many list builds of the final state (each
+        /// from the same positions; reported as the median ms per build).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        builds: usize,
     },
     /// Continue a killed, stopped or finished run from the last checkpoint of its log into a
     /// new log that names it as parent; the trajectory is bit-identical to an uninterrupted run.
@@ -186,8 +190,8 @@ fn real_main() -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Some(Command::Bench { scene, preset, from, steps, warmup, threads, unfused }) => {
-            bench(scene.as_ref(), preset.as_deref(), from.as_ref(), steps, warmup, threads, unfused)
+        Some(Command::Bench { scene, preset, from, steps, warmup, threads, unfused, builds }) => {
+            bench(scene.as_ref(), preset.as_deref(), from.as_ref(), steps, warmup, threads, unfused, builds)
         }
         Some(Command::Resume { log, out, force, quiet, threads }) => run_scene(RunArgs {
             scene: None,
@@ -334,6 +338,7 @@ fn bench(
     warmup: u64,
     threads: Option<usize>,
     unfused: bool,
+    extra_builds: usize,
 ) -> anyhow::Result<ExitCode> {
     if let Some(t) = threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
@@ -429,6 +434,23 @@ fn bench(
         builds,
         1e3 * (far.seconds - far0.seconds) / steps as f64
     );
+    if extra_builds > 0 {
+        let mut times: Vec<f64> = (0..extra_builds)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                sim.rebuild_pairs();
+                t.elapsed().as_secs_f64()
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        println!(
+            "list build [ms]            {:.2} median of {} builds of the final state ({:.2}..{:.2})",
+            1e3 * times[times.len() / 2],
+            times.len(),
+            1e3 * times[0],
+            1e3 * times[times.len() - 1]
+        );
+    }
     println!("memory per particle [B]    {:.0}", sim.memory_bytes() as f64 / n);
     println!(
         "time split [%]             forces {:.1} (with the second half kick, and the next step's first half kick and drift where fused), neighbor {:.1} (rebuilds, far-mover checks, sorts), integration {:.1} (first half kick and drift where not fused; walls, wraps), output 0 (none in bench)",
