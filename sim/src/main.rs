@@ -191,7 +191,8 @@ fn real_main() -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Bench { scene, preset, from, steps, warmup, threads, unfused, builds }) => {
-            bench(scene.as_ref(), preset.as_deref(), from.as_ref(), steps, warmup, threads, unfused, builds)
+            let timing = BenchTiming { steps, warmup, threads, unfused, extra_builds: builds };
+            bench(scene.as_ref(), preset.as_deref(), from.as_ref(), timing)
         }
         Some(Command::Resume { log, out, force, quiet, threads }) => run_scene(RunArgs {
             scene: None,
@@ -330,16 +331,22 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-fn bench(
-    scene_path: Option<&PathBuf>,
-    preset: Option<&str>,
-    from: Option<&PathBuf>,
+/// What `sim bench` times (the options of `Command::Bench`).
+struct BenchTiming {
     steps: u64,
     warmup: u64,
     threads: Option<usize>,
     unfused: bool,
     extra_builds: usize,
+}
+
+fn bench(
+    scene_path: Option<&PathBuf>,
+    preset: Option<&str>,
+    from: Option<&PathBuf>,
+    timing: BenchTiming,
 ) -> anyhow::Result<ExitCode> {
+    let BenchTiming { steps, warmup, threads, unfused, extra_builds } = timing;
     if let Some(t) = threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
     }
@@ -414,6 +421,16 @@ fn bench(
         ranges.cross_count(),
         100.0 * ranges.cross_count() as f64 / sim.pairs.len().max(1) as f64
     );
+    let timed: f64 = ranges.seconds.iter().sum();
+    if ranges.bounds.len() > 2 && timed > 0.0 {
+        let list = |v: Vec<String>| v.join(" / ");
+        println!(
+            "range balance              particles {}, pairs {}, time since the last build {} %",
+            list(ranges.bounds.windows(2).map(|w| (w[1] - w[0]).to_string()).collect()),
+            list(ranges.pairs.iter().map(usize::to_string).collect()),
+            list(ranges.seconds.iter().map(|s| format!("{:.1}", 100.0 * s / timed)).collect())
+        );
+    }
     println!(
         "list rebuilds              {} ({:.1} per 1000 steps)",
         sim.pairs.builds - builds0,

@@ -211,3 +211,35 @@ fn split_bottom_step_is_bit_identical_for_any_thread_count() {
         assert!(run_with(threads, true).0 == one, "fused steps on {threads} threads differ from single steps");
     }
 }
+
+/// The split of the particles into ranges follows the measured time of each range
+/// (`neighbor::Ranges::split`), so it differs from run to run: the trajectory must not. Here
+/// every build splits by made-up range times, 99:1 and 1:99 per pair by turns (by build), on
+/// 2 threads.
+#[test]
+fn split_bottom_step_is_bit_identical_for_any_range_split() {
+    let run = |threads: usize, skew: bool| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut sim = fast_sheared_split_bottom(1200);
+            let mut firsts = std::collections::BTreeSet::new();
+            for _ in 0..400 {
+                if skew {
+                    let r = &mut sim.pairs.ranges;
+                    let heavy = if sim.pairs.builds.is_multiple_of(2) { 99.0 } else { 1.0 };
+                    r.seconds = vec![heavy * r.pairs[0] as f64, (100.0 - heavy) * r.pairs[1] as f64];
+                }
+                sim.step();
+                firsts.insert(sim.pairs.ranges.bounds[1]);
+            }
+            (sim.particles.digest(), sim.audit.dissipated.to_bits(), firsts, sim.pairs.builds)
+        })
+    };
+    let (one, one_audit, ..) = run(1, false);
+    let (even, even_audit, ..) = run(2, false);
+    let (skewed, skewed_audit, firsts, builds) = run(2, true);
+    assert!(builds > 4, "the list must be rebuilt for this test to mean anything ({builds} builds)");
+    assert!(firsts.len() >= 3, "the made-up times must move the split: first range ends {firsts:?}");
+    assert_eq!((even, even_audit), (one, one_audit), "2 threads differ from one");
+    assert_eq!((skewed, skewed_audit), (one, one_audit), "a skewed split differs from one thread");
+}

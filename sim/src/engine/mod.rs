@@ -600,7 +600,7 @@ impl Simulation {
             )
             .enumerate()
             .collect();
-        let ranges_out: Vec<(Vec<[f64; 2]>, Vec<DriftBlock>)> = parts
+        let ranges_out: Vec<(Vec<[f64; 2]>, Vec<DriftBlock>, f64)> = parts
             .into_par_iter()
             .map(
                 |(
@@ -610,6 +610,7 @@ impl Simulation {
                         ((springs, spins), (flags, results)),
                     ),
                 )| {
+                    let started = Instant::now();
                     let (s, e) = (bounds[r], bounds[r + 1]);
                     for (l, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
                         *f = mass[s + l] * gravity;
@@ -715,18 +716,22 @@ impl Simulation {
                         }
                         audits.push([audit.dissipated + audit.dropped, audit.work]);
                     }
-                    (audits, drifts)
+                    (audits, drifts, started.elapsed().as_secs_f64())
                 },
             )
             .collect();
-
         if spring_dt > 0.0 {
             let (d, w) = ranges_out.iter().flat_map(|r| &r.0).fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
             self.audit.dissipated += d;
             self.audit.work_walls += w;
         }
         self.forces_valid = true;
-        drift.is_some().then(|| ranges_out.into_iter().flat_map(|r| r.1).collect())
+        let fused = drift.is_some();
+        // Each range's time, for the next build's split (`neighbor::Ranges::split`).
+        for (t, r) in self.pairs.ranges.seconds.iter_mut().zip(&ranges_out) {
+            *t += r.2;
+        }
+        fused.then(|| ranges_out.into_iter().flat_map(|r| r.1).collect())
     }
 
     /// Recomputes which particles may touch a wall when the flags are stale (a new pair-list

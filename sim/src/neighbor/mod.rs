@@ -114,6 +114,11 @@ pub struct Ranges {
     pub chunks: Vec<usize>,
     pub chunk_slots: Vec<usize>,
     pub chunk_ords: Vec<usize>,
+    /// Listed pairs of each range at the split, and the wall time the engine measured in each
+    /// range's force evaluations since [s]: the next split weighs each block's pairs by the
+    /// cost per pair of the range it lay in (`split`). Any split gives the same bits.
+    pub pairs: Vec<usize>,
+    pub seconds: Vec<f64>,
 }
 
 impl Ranges {
@@ -129,19 +134,46 @@ impl Ranges {
             + (self.cross_start.capacity() + self.cross_ord.capacity() + self.cross_owners.capacity()) * 4
             + (self.chunks.capacity() + self.chunk_slots.capacity() + self.chunk_ords.capacity()) * size_of::<usize>()
             + self.cross_in.capacity() * 8
+            + self.pairs.capacity() * size_of::<usize>()
+            + self.seconds.capacity() * 8
     }
 
-    /// Splits `n` particles with pair rows `row` into `parts` ranges of about equal pair counts
+    /// Splits `n` particles with pair rows `row` into `parts` ranges of about equal cost
     /// (starting at multiples of `OWNER_BLOCK`) and indexes their cross pairs; `j` are the
     /// partners by slot, `col_offsets` / `col_entries` the pairs by partner, `i` the owners.
-    pub fn split(parts: usize, row: &[u32], i: &[u32], j: &[u32], col: (&[u32], &[u32])) -> Self {
+    /// The cost of a block of owners is its pair count, weighed by the measured cost per pair
+    /// of the range of `previous` it lay in where `previous` split as many particles into as
+    /// many ranges and timed each of them (`block_weights`); else its pair count.
+    pub fn split(
+        parts: usize,
+        row: &[u32],
+        i: &[u32],
+        j: &[u32],
+        col: (&[u32], &[u32]),
+        previous: Option<&Ranges>,
+    ) -> Self {
         let n = row.len() - 1;
         let total = row[n] as usize;
         let blocks = n.div_ceil(OWNER_BLOCK);
+        let weights = block_weights(parts, row, previous);
+        // Cumulative cost before each block.
+        let mut before = Vec::with_capacity(blocks + 1);
+        before.push(0.0);
+        for w in &weights {
+            before.push(before.last().expect("starts with 0") + w);
+        }
+        let all = before[blocks];
         let mut bounds = vec![0];
+        let mut last_block = 0;
         for r in 1..parts.max(1) {
-            let target = total * r / parts;
-            let b = (0..blocks).find(|&b| row[b * OWNER_BLOCK] as usize >= target).unwrap_or(blocks);
+            let target = all * r as f64 / parts as f64;
+            let mut b = before.partition_point(|&c| c < target).min(blocks);
+            // At least one block per range where there are enough (a range left empty by
+            // skewed weights would idle its worker until the next build).
+            if blocks >= parts {
+                b = b.clamp(last_block + 1, blocks - (parts - r));
+            }
+            last_block = b;
             let cut = (b * OWNER_BLOCK).min(n);
             if cut > *bounds.last().expect("bounds start with 0") && cut < n {
                 bounds.push(cut);
@@ -191,7 +223,44 @@ impl Ranges {
             }
             in_bounds.push(cross_in.len());
         }
-        Self { bounds, cross_start, cross_ord, cross_in, in_bounds, cross_owners, chunks, chunk_slots, chunk_ords }
+        let pairs = bounds.windows(2).map(|w| (row[w[1]] - row[w[0]]) as usize).collect();
+        let seconds = vec![0.0; bounds.len() - 1];
+        Self {
+            bounds,
+            cross_start,
+            cross_ord,
+            cross_in,
+            in_bounds,
+            cross_owners,
+            chunks,
+            chunk_slots,
+            chunk_ords,
+            pairs,
+            seconds,
+        }
+    }
+}
+
+/// The cost of each block of `OWNER_BLOCK` owners for `Ranges::split`: its pair count, times
+/// the cost per pair (seconds per listed pair) that `previous` measured in the range the
+/// block lay in, where `previous` covers the same particles in `parts` ranges, each timed and
+/// holding pairs; else the pair count alone.
+fn block_weights(parts: usize, row: &[u32], previous: Option<&Ranges>) -> Vec<f64> {
+    let n = row.len() - 1;
+    let blocks = n.div_ceil(OWNER_BLOCK);
+    let pairs = |b: usize| (row[((b + 1) * OWNER_BLOCK).min(n)] - row[b * OWNER_BLOCK]) as f64;
+    let per_pair: Option<Vec<f64>> = previous
+        .filter(|p| p.bounds.len() == parts + 1 && p.bounds.last() == Some(&n))
+        .filter(|p| p.seconds.iter().zip(&p.pairs).all(|(&s, &m)| s > 0.0 && m > 0))
+        .map(|p| p.seconds.iter().zip(&p.pairs).map(|(&s, &m)| s / m as f64).collect());
+    match (per_pair, previous) {
+        (Some(cost), Some(p)) => (0..blocks)
+            .map(|b| {
+                let r = p.bounds.partition_point(|&a| a <= b * OWNER_BLOCK) - 1;
+                pairs(b) * cost[r.min(cost.len() - 1)]
+            })
+            .collect(),
+        _ => (0..blocks).map(pairs).collect(),
     }
 }
 
@@ -660,7 +729,15 @@ impl PairList {
             col_entries[fill[b] as usize] = k as u32;
             fill[b] += 1;
         }
-        self.ranges = Ranges::split(rayon::current_num_threads(), &row, &self.i, &self.j, (&col_offsets, &col_entries));
+        let previous = std::mem::take(&mut self.ranges);
+        self.ranges = Ranges::split(
+            rayon::current_num_threads(),
+            &row,
+            &self.i,
+            &self.j,
+            (&col_offsets, &col_entries),
+            Some(&previous),
+        );
         self.row = row;
         self.col_offsets = col_offsets;
         self.col_entries = col_entries;
@@ -952,6 +1029,38 @@ mod tests {
         list.rebuild(&particles, &pbc, None);
         let after: Vec<_> = (0..list.len()).map(|k| (list.i[k], list.j[k], list.spring[k])).collect();
         assert_eq!(before, after);
+    }
+
+    /// 2048 owners with 4 pairs each: by pair counts the split is the middle (1024). Once range
+    /// 0 was timed at 3 times range 1's cost per pair, half the weighted cost (3 · 4096 + 4096)
+    /// is reached after 683 owners: range 0 ends at the next block boundary, 768.
+    #[test]
+    fn split_weighs_blocks_by_the_measured_cost_per_pair() {
+        let n = 8 * OWNER_BLOCK;
+        let row: Vec<u32> = (0..=n as u32).map(|a| 4 * a).collect();
+        let i: Vec<u32> = (0..4 * n as u32).map(|k| k / 4).collect();
+        let j: Vec<u32> = i.iter().map(|&a| (a + 1).min(n as u32 - 1)).collect();
+        let mut col_offsets = vec![0u32; n + 1];
+        for &b in &j {
+            col_offsets[b as usize + 1] += 1;
+        }
+        for b in 0..n {
+            col_offsets[b + 1] += col_offsets[b];
+        }
+        let col_entries: Vec<u32> = (0..4 * n as u32).collect();
+        let col = (&col_offsets[..], &col_entries[..]);
+        let even = Ranges::split(2, &row, &i, &j, col, None);
+        assert_eq!(even.bounds, [0, 4 * OWNER_BLOCK, n]);
+        assert_eq!(even.pairs, [16 * OWNER_BLOCK, 16 * OWNER_BLOCK]);
+        let untimed = Ranges::split(2, &row, &i, &j, col, Some(&even));
+        assert_eq!(untimed.bounds, even.bounds, "a previous split without times weighs nothing");
+        let timed = Ranges { seconds: vec![3.0, 1.0], ..even.clone() };
+        assert_eq!(Ranges::split(2, &row, &i, &j, col, Some(&timed)).bounds, [0, 3 * OWNER_BLOCK, n]);
+        let other_count = Ranges { seconds: vec![3.0, 1.0, 1.0], bounds: vec![0, 512, 1024, n], ..even.clone() };
+        assert_eq!(Ranges::split(2, &row, &i, &j, col, Some(&other_count)).bounds, even.bounds);
+        let skewed = Ranges { seconds: vec![1e9, 1.0], ..even };
+        let b = Ranges::split(2, &row, &i, &j, col, Some(&skewed)).bounds;
+        assert!(b[1] >= OWNER_BLOCK && b[1] < n, "every range keeps a block: {b:?}");
     }
 
     #[test]
