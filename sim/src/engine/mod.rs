@@ -17,7 +17,6 @@ use rayon::prelude::*;
 
 use crate::boundary::{PeriodicBox, Sector};
 
-use crate::contact::batch::BATCH;
 use crate::contact::{Geometry, Law, SpinSprings, contact_velocity, energy};
 use crate::drift::{BlockProps, Drift, DriftBlock};
 use crate::neighbor::{OWNER_BLOCK, PairList, PairOut, spatial_order};
@@ -26,11 +25,13 @@ use crate::state::{Kind, Particles, reorder_strided};
 use crate::walls::{Wall, WallCandidates, WallContact, WallOut};
 
 mod pairs;
+mod shared;
 pub use pairs::CrossResult;
 use pairs::{
-    BlockAudit, BlockPairs, ListView, Owner, PENDING, PairFrame, SEP_GENERAL, SEP_PLAIN, SEP_SECTOR, SEP_SHIFTED,
-    Separation, StateView, add_partner_side,
+    BlockAudit, BlockPairs, ListView, PENDING, PairFrame, SEP_GENERAL, SEP_PLAIN, SEP_SECTOR, SEP_SHIFTED, Separation,
+    StateView, add_partner_side, cross_chunk,
 };
+use shared::{Arrays, ChunkParts, Layout, RangeParts, Region};
 
 /// The particles are put into a spatial (row-of-cells) order at the start of every step whose number
 /// is a multiple of this (as LAMMPS `atom_modify sort`, whose default is also 1000 steps): a
@@ -520,206 +521,163 @@ impl Simulation {
         // ~100 B per cross pair, sequential, before every evaluation).
         let cross = &mut self.cross;
         cross.resize(ranges.cross_count(), CrossResult::default());
+        let chunks = if ranges.cross_count() > 0 { ranges.chunks.len() - 1 } else { 0 };
+        let region = Region::new(
+            Arrays { spring, spin, flags, results, cross, pos, vel, omega },
+            Layout {
+                chunk_slots: &ranges.chunk_slots,
+                chunk_ords: &ranges.chunk_ords,
+                bounds,
+                slot_bounds: &slot_bounds,
+            },
+            chunks,
+        );
 
-        // Phase 1: the cross pairs.
-        if ranges.cross_count() > 0 {
-            let state = StateView { any_prescribed, pos: &*pos, vel, omega, base: 0, radius, inv_mass };
-            let slots = &ranges.chunk_slots;
-            let parts: Vec<_> = split_rows(spring, slots)
-                .into_iter()
-                .zip(split_rows(spin, slots))
-                .zip(split_rows(flags, slots).into_iter().zip(split_rows(results, slots)))
-                .zip(split_rows(cross, &ranges.chunk_ords))
-                .enumerate()
-                .collect();
-            parts.into_par_iter().for_each(|(chunk, (((springs, spins), (flags, results)), cross))| {
-                let mut blk = BlockPairs {
-                    springs,
-                    spins,
-                    flags,
-                    results,
-                    store_results,
-                    force: &mut [],
-                    torque: &mut [],
-                    cross,
-                    first_pair: slots[chunk],
-                    first: 0,
-                };
-                let mut unused = BlockAudit::default();
-                PENDING.with_borrow_mut(|pending| {
-                    pending.inp.len = 0;
-                    for &a in &ranges.cross_owners[ranges.chunks[chunk]..ranges.chunks[chunk + 1]] {
-                        let a = a as usize;
-                        let cs = ranges.cross_start[a] as usize;
-                        let first_ord = ranges.cross_ord[a] as usize - ranges.chunk_ords[chunk];
-                        let owner = Owner::of(&state, a);
-                        for k in cs..row[a + 1] as usize {
-                            let c = first_ord + (k - cs);
-                            let mut dropped = 0.0;
-                            let pair = (jj[k] as usize, image[k], shift[k]);
-                            match pending.push_if_touching::<SEP_GENERAL>(
-                                &law,
-                                &geo,
-                                &state,
-                                &owner,
-                                pair,
-                                k,
-                                c as u32,
-                                &mut blk,
-                                &mut dropped,
-                            ) {
-                                None => blk.cross[c] = CrossResult { dropped, ..Default::default() },
-                                Some(BATCH) => pending.flush::<true>(&law, &geo, &state, dt, &mut blk, &mut unused),
-                                Some(_) => {}
-                            }
-                        }
-                    }
-                    pending.flush::<true>(&law, &geo, &state, dt, &mut blk, &mut unused);
-                });
-            });
-        }
-
-        // Phase 2: each range.
-        let cross = &*cross;
+        // One parallel region, one job per range (`shared::Region`): each job takes chunks of
+        // the cross pairs until none is left (phase 1), waits until all are done, then
+        // evaluates its range (phase 2). One region instead of one per phase saves a join and a
+        // wake-up of the other worker per evaluation (each ≈ 15–40 µs on this project's VMs),
+        // and the chunks go to whichever worker is free.
         let wall_bounds: Vec<usize> = bounds.iter().map(|&a| a * stride).collect();
         let parts: Vec<_> = split_rows(force, bounds)
             .into_iter()
-            .zip(split_rows(torque, bounds).into_iter().zip(split_rows(pos, bounds)))
-            .zip(split_rows(vel, bounds).into_iter().zip(split_rows(omega, bounds)))
+            .zip(split_rows(torque, bounds))
             .zip(
                 split_rows(&mut self.wall_springs, &wall_bounds)
                     .into_iter()
                     .zip(split_rows(&mut self.wall_out, &wall_bounds)),
             )
             .zip(split_rows(&mut self.wall_spin, &wall_bounds))
-            .zip(
-                split_rows(spring, &slot_bounds)
-                    .into_iter()
-                    .zip(split_rows(spin, &slot_bounds))
-                    .zip(split_rows(flags, &slot_bounds).into_iter().zip(split_rows(results, &slot_bounds))),
-            )
             .enumerate()
             .collect();
         let ranges_out: Vec<(Vec<[f64; 2]>, Vec<DriftBlock>, f64)> = parts
             .into_par_iter()
-            .map(
-                |(
-                    r,
-                    (
-                        ((((force, (torque, pos)), (vel, omega)), (wsprings, wouts)), wspins),
-                        ((springs, spins), (flags, results)),
-                    ),
-                )| {
-                    let started = Instant::now();
-                    let (s, e) = (bounds[r], bounds[r + 1]);
-                    for (l, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                        *f = mass[s + l] * gravity;
-                        *t = DVec3::ZERO;
-                    }
-                    for &(b, c) in &ranges.cross_in[ranges.in_bounds[r]..ranges.in_bounds[r + 1]] {
-                        let x = &cross[c as usize];
-                        if x.touching {
-                            let l = b as usize - s;
-                            add_partner_side(&geo, x.image, x.force, x.torque_j, &mut force[l], &mut torque[l]);
-                        }
-                    }
-                    let mut blk = BlockPairs {
+            .map(|(r, (((force, torque), (wsprings, wouts)), wspins))| {
+                region.start();
+                while let Some(mut chunk) = region.claim() {
+                    let c = chunk.chunk();
+                    let ChunkParts { springs, spins, flags, results, cross, pos, vel, omega } = chunk.parts();
+                    let state = StateView { any_prescribed, pos, vel, omega, base: 0, radius, inv_mass };
+                    let blk = BlockPairs {
                         springs,
                         spins,
                         flags,
                         results,
                         store_results,
-                        force,
-                        torque,
-                        cross: &mut [],
-                        first_pair: slot_bounds[r],
-                        first: s,
+                        force: &mut [],
+                        torque: &mut [],
+                        cross,
+                        first_pair: ranges.chunk_slots[c],
+                        first: 0,
                     };
-                    let mut audits = Vec::with_capacity((e - s).div_ceil(OWNER_BLOCK));
-                    let mut drifts =
-                        Vec::with_capacity(if drift.is_some() { (e - s).div_ceil(OWNER_BLOCK) } else { 0 });
-                    for b0 in (s..e).step_by(OWNER_BLOCK) {
-                        let b1 = (b0 + OWNER_BLOCK).min(e);
-                        let mut audit = BlockAudit::default();
-                        let state = StateView {
-                            any_prescribed,
-                            pos: &*pos,
-                            vel: &*vel,
-                            omega: &*omega,
-                            base: s,
-                            radius,
-                            inv_mass,
-                        };
-                        PENDING.with_borrow_mut(|pending| {
-                            pending.inp.len = 0;
-                            let owners = b0..b1;
-                            match (geo.sector.is_some(), geo.separation) {
-                                (false, Separation::Shifted) => pending.block::<SEP_SHIFTED>(
-                                    &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
-                                ),
-                                (false, _) => pending.block::<SEP_PLAIN>(
-                                    &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
-                                ),
-                                (true, Separation::Plain) => pending.block::<SEP_SECTOR>(
-                                    &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
-                                ),
-                                _ => pending.block::<SEP_GENERAL>(
-                                    &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
-                                ),
-                            }
-                        });
-                        // Walls, then the second half kick of the step (the block's sums are
-                        // then complete), over the block's own sub-slices.
-                        let (l0, l1) = (b0 - s, b1 - s);
-                        let (fs, ts) = (&mut blk.force[l0..l1], &mut blk.torque[l0..l1]);
-                        if !walls.is_empty() {
-                            let wsp = wsprings[l0 * stride..l1 * stride].chunks_exact_mut(stride);
-                            let wot = wouts[l0 * stride..l1 * stride].chunks_exact_mut(stride);
-                            let mut wsn = wspins.get_mut(l0 * stride..l1 * stride).map(|v| v.chunks_exact_mut(stride));
-                            let per_particle = fs.iter_mut().zip(ts.iter_mut()).zip(wsp.zip(wot));
-                            for (l, ((f, t), (ws, wo))) in per_particle.enumerate() {
-                                let wspin = wsn.as_mut().and_then(Iterator::next).unwrap_or_default();
-                                let a = b0 + l;
-                                if !near_wall[a] {
-                                    continue;
-                                }
-                                let w_audit = wall_contacts(&law, walls, &state, a, (ws, wspin, wo), f, t, dt);
-                                if inv_mass[a] != 0.0 {
-                                    audit.dissipated += w_audit[0];
-                                    audit.work += w_audit[1];
-                                }
-                            }
-                        }
-                        if let Some(h) = kick {
-                            let (vs, ws) = (&mut vel[l0..l1], &mut omega[l0..l1]);
-                            let inv = inv_mass[b0..b1].iter().zip(&inv_inertia[b0..b1]);
-                            for (((v, w), (f, t)), (&im, &ii)) in
-                                vs.iter_mut().zip(ws).zip(fs.iter().zip(ts.iter())).zip(inv)
-                            {
-                                if im != 0.0 {
-                                    *v += *f * (im * h);
-                                    *w += *t * (ii * h);
-                                }
-                            }
-                        }
-                        if let Some(d) = &drift {
-                            let props = BlockProps {
-                                force: &blk.force[l0..l1],
-                                torque: &blk.torque[l0..l1],
-                                mass: &mass[b0..b1],
-                                inv_mass: &inv_mass[b0..b1],
-                                inv_inertia: &inv_inertia[b0..b1],
-                                kind: &kind[b0..b1],
-                            };
-                            let (xs, vs, ws) = (&mut pos[l0..l1], &mut vel[l0..l1], &mut omega[l0..l1]);
-                            drifts.push(d.block(b0, xs, vs, ws, props));
-                        }
-                        audits.push([audit.dissipated + audit.dropped, audit.work]);
+                    cross_chunk(&law, &geo, &state, dt, &list, ranges, c, blk);
+                }
+                let RangeParts { pos, vel, omega, springs, spins, flags, results, cross } =
+                    region.wait_all_done().range(r);
+                let started = Instant::now();
+                let (s, e) = (bounds[r], bounds[r + 1]);
+                for (l, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                    *f = mass[s + l] * gravity;
+                    *t = DVec3::ZERO;
+                }
+                for &(b, c) in &ranges.cross_in[ranges.in_bounds[r]..ranges.in_bounds[r + 1]] {
+                    let x = &cross[c as usize];
+                    if x.touching {
+                        let l = b as usize - s;
+                        add_partner_side(&geo, x.image, x.force, x.torque_j, &mut force[l], &mut torque[l]);
                     }
-                    (audits, drifts, started.elapsed().as_secs_f64())
-                },
-            )
+                }
+                let mut blk = BlockPairs {
+                    springs,
+                    spins,
+                    flags,
+                    results,
+                    store_results,
+                    force,
+                    torque,
+                    cross: &mut [],
+                    first_pair: slot_bounds[r],
+                    first: s,
+                };
+                let mut audits = Vec::with_capacity((e - s).div_ceil(OWNER_BLOCK));
+                let mut drifts = Vec::with_capacity(if drift.is_some() { (e - s).div_ceil(OWNER_BLOCK) } else { 0 });
+                for b0 in (s..e).step_by(OWNER_BLOCK) {
+                    let b1 = (b0 + OWNER_BLOCK).min(e);
+                    let mut audit = BlockAudit::default();
+                    let state =
+                        StateView { any_prescribed, pos: &*pos, vel: &*vel, omega: &*omega, base: s, radius, inv_mass };
+                    PENDING.with_borrow_mut(|pending| {
+                        pending.inp.len = 0;
+                        let owners = b0..b1;
+                        match (geo.sector.is_some(), geo.separation) {
+                            (false, Separation::Shifted) => pending.block::<SEP_SHIFTED>(
+                                &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
+                            ),
+                            (false, _) => pending.block::<SEP_PLAIN>(
+                                &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
+                            ),
+                            (true, Separation::Plain) => pending.block::<SEP_SECTOR>(
+                                &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
+                            ),
+                            _ => pending.block::<SEP_GENERAL>(
+                                &law, &geo, &state, dt, owners, &list, ranges, cross, &mut blk, &mut audit,
+                            ),
+                        }
+                    });
+                    // Walls, then the second half kick of the step (the block's sums are
+                    // then complete), over the block's own sub-slices.
+                    let (l0, l1) = (b0 - s, b1 - s);
+                    let (fs, ts) = (&mut blk.force[l0..l1], &mut blk.torque[l0..l1]);
+                    if !walls.is_empty() {
+                        let wsp = wsprings[l0 * stride..l1 * stride].chunks_exact_mut(stride);
+                        let wot = wouts[l0 * stride..l1 * stride].chunks_exact_mut(stride);
+                        let mut wsn = wspins.get_mut(l0 * stride..l1 * stride).map(|v| v.chunks_exact_mut(stride));
+                        let per_particle = fs.iter_mut().zip(ts.iter_mut()).zip(wsp.zip(wot));
+                        for (l, ((f, t), (ws, wo))) in per_particle.enumerate() {
+                            let wspin = wsn.as_mut().and_then(Iterator::next).unwrap_or_default();
+                            let a = b0 + l;
+                            if !near_wall[a] {
+                                continue;
+                            }
+                            let w_audit = wall_contacts(&law, walls, &state, a, (ws, wspin, wo), f, t, dt);
+                            if inv_mass[a] != 0.0 {
+                                audit.dissipated += w_audit[0];
+                                audit.work += w_audit[1];
+                            }
+                        }
+                    }
+                    if let Some(h) = kick {
+                        let (vs, ws) = (&mut vel[l0..l1], &mut omega[l0..l1]);
+                        let inv = inv_mass[b0..b1].iter().zip(&inv_inertia[b0..b1]);
+                        for (((v, w), (f, t)), (&im, &ii)) in
+                            vs.iter_mut().zip(ws).zip(fs.iter().zip(ts.iter())).zip(inv)
+                        {
+                            if im != 0.0 {
+                                *v += *f * (im * h);
+                                *w += *t * (ii * h);
+                            }
+                        }
+                    }
+                    if let Some(d) = &drift {
+                        let props = BlockProps {
+                            force: &blk.force[l0..l1],
+                            torque: &blk.torque[l0..l1],
+                            mass: &mass[b0..b1],
+                            inv_mass: &inv_mass[b0..b1],
+                            inv_inertia: &inv_inertia[b0..b1],
+                            kind: &kind[b0..b1],
+                        };
+                        let (xs, vs, ws) = (&mut pos[l0..l1], &mut vel[l0..l1], &mut omega[l0..l1]);
+                        drifts.push(d.block(b0, xs, vs, ws, props));
+                    }
+                    audits.push([audit.dissipated + audit.dropped, audit.work]);
+                }
+                let seconds = started.elapsed().as_secs_f64();
+                region.finish();
+                (audits, drifts, seconds)
+            })
             .collect();
+
         if spring_dt > 0.0 {
             let (d, w) = ranges_out.iter().flat_map(|r| &r.0).fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
             self.audit.dissipated += d;

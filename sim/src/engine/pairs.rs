@@ -231,6 +231,55 @@ impl Default for PendingPairs {
     }
 }
 
+/// Phase 1 of a force evaluation for chunk `chunk` of the cross pairs (`Ranges::chunks`):
+/// each pair of the chunk's owners whose partner lies in a later range is tested and, where it
+/// touches, evaluated through the batched law; its result kept in `blk.cross` (its ordinal
+/// relative to the chunk's first) for phase 2 to add at its place in both particles' sums.
+/// `blk` holds the chunk's slots (from `ranges.chunk_slots[chunk]`); its audit is phase 2's.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn cross_chunk(
+    law: &Law,
+    frame: &PairFrame,
+    p: &StateView<'_>,
+    dt: f64,
+    list: &ListView<'_>,
+    ranges: &Ranges,
+    chunk: usize,
+    mut blk: BlockPairs<'_>,
+) {
+    let mut unused = BlockAudit::default();
+    PENDING.with_borrow_mut(|pending| {
+        pending.inp.len = 0;
+        for &a in &ranges.cross_owners[ranges.chunks[chunk]..ranges.chunks[chunk + 1]] {
+            let a = a as usize;
+            let cs = ranges.cross_start[a] as usize;
+            let first_ord = ranges.cross_ord[a] as usize - ranges.chunk_ords[chunk];
+            let owner = Owner::of(p, a);
+            for k in cs..list.row[a + 1] as usize {
+                let c = first_ord + (k - cs);
+                let mut dropped = 0.0;
+                let pair = (list.j[k] as usize, list.image[k], list.shift[k]);
+                match pending.push_if_touching::<SEP_GENERAL>(
+                    law,
+                    frame,
+                    p,
+                    &owner,
+                    pair,
+                    k,
+                    c as u32,
+                    &mut blk,
+                    &mut dropped,
+                ) {
+                    None => blk.cross[c] = CrossResult { dropped, ..Default::default() },
+                    Some(BATCH) => pending.flush::<true>(law, frame, p, dt, &mut blk, &mut unused),
+                    Some(_) => {}
+                }
+            }
+        }
+        pending.flush::<true>(law, frame, p, dt, &mut blk, &mut unused);
+    });
+}
+
 /// Velocity and spin of partner `j` as pair partner: its image rotated by `image` Θ (the
 /// position is rotated where the contact is tested).
 #[inline(always)]
