@@ -24,6 +24,7 @@ use crate::rng::Rng;
 use crate::state::{Kind, Particles, reorder_strided};
 use crate::walls::{Wall, WallCandidates, WallContact, WallOut};
 
+mod awake;
 mod pairs;
 mod shared;
 pub use pairs::CrossResult;
@@ -85,6 +86,8 @@ pub struct Simulation {
     /// The far movers of the last drift (scratch, kept to reuse its memory).
     far: Vec<u32>,
     forces_valid: bool,
+    /// Keeps a worker awake between the evaluations of `steps` (`awake`).
+    spinner: awake::Spinner,
 }
 
 /// Energy bookkeeping since the audit started [J]: the work of gravity and of the prescribed
@@ -181,6 +184,7 @@ impl Simulation {
             timers: StepTimers::default(),
             cross: Vec::new(),
             drifted: None,
+            spinner: Default::default(),
             far: Vec::new(),
             forces_valid: false,
         }
@@ -292,11 +296,15 @@ impl Simulation {
     /// cache, instead of a pass of its own over every particle (except before a step that
     /// sorts the particles, and while speeds are capped, which must come between the two).
     pub fn steps(&mut self, n: u64) {
-        rayon::scope(|_| {
+        rayon::scope(|s| {
             for k in 0..n {
                 let fuse = k + 1 < n && !(self.step + 1).is_multiple_of(SORT_EVERY_STEPS) && self.speed_cap.is_none();
                 self.step_fused(fuse);
+                if k + 1 < n {
+                    self.spinner.start(s);
+                }
             }
+            self.spinner.stop_now();
         });
     }
 
@@ -550,6 +558,7 @@ impl Simulation {
             .zip(split_rows(&mut self.wall_spin, &wall_bounds))
             .enumerate()
             .collect();
+        self.spinner.stop_now();
         let ranges_out: Vec<(Vec<[f64; 2]>, Vec<DriftBlock>, f64)> = parts
             .into_par_iter()
             .map(|(r, (((force, torque), (wsprings, wouts)), wspins))| {
