@@ -12,9 +12,9 @@
 #                                                 # (a further part log each; analysis joins them)
 # Environment: RUNS (log folder, default runs/friction-sweep), JOBS (branches run at once,
 # default 1), THREADS (threads per branch, default all cores / JOBS), NICE (default 0),
-# SKIP_SIM=1 (analysis only). On 2 cores, JOBS=2 gets more branches through per hour than one
-# branch on both cores (the branches are independent; one thread each scales perfectly,
-# while a step on two threads gains about 1.6x): results/paper-cell.md has the measurement.
+# SKIP_SIM=1 (analysis only). On 2 cores, JOBS=2 gets about as many branches through per
+# hour as one branch on both cores (≈ 5 % more in session 10; ≈ 20 % more before the 2-thread
+# step's waits were cut): results/paper-cell.md has the measurements.
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 cd "$root"
