@@ -14,10 +14,12 @@ cargo clippy -p shearcell-analyze --features rerun --all-targets --locked -- -D 
 cargo test -p shearcell-analyze --features rerun --lib --locked rerun_view
 cargo build --locked --bin sim
 cargo build --locked -p shearcell-analyze --features rerun --bin analyze
-work=target/rerun-check
+# Cargo's target directory (CARGO_TARGET_DIR where set, as on a shared build cache).
+target=${CARGO_TARGET_DIR:-target}
+work=$target/rerun-check
 mkdir -p "$work"
-./target/debug/sim --preset demo --end 0.2 --out "$work/demo.mcap" --force --quiet
-./target/debug/analyze rerun "$work/demo.mcap" --out "$work/demo.rrd" --snapshots all 2> "$work/analyze.err"
+"$target/debug/sim" --preset demo --end 0.2 --out "$work/demo.mcap" --force --quiet
+"$target/debug/analyze" rerun "$work/demo.mcap" --out "$work/demo.rrd" --snapshots all 2> "$work/analyze.err"
 cat "$work/analyze.err"
 snapshots=$(sed -n 's/.*(\([0-9]*\) snapshots,.*/\1/p' "$work/analyze.err")
 .venv/bin/python tests/rerun/check_rrd.py .venv/bin/rerun "$work/demo.rrd" "$snapshots"

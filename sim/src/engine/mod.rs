@@ -472,9 +472,11 @@ impl Simulation {
     /// with `kick` = Some(h), each free particle's velocity and spin then take the half kick
     /// v += F/m h, ω += τ/I h (the end of a step).
     ///
-    /// The particles are split into consecutive ranges, one per worker (`neighbor::Ranges`).
-    /// Phase 1: the pairs that cross from a range into a later one are evaluated (in chunks of
-    /// their owners spread over all workers) and their results kept. Phase 2, each range in parallel: every particle's sum starts from gravity
+    /// The particles are split into consecutive ranges, one per worker (`neighbor::Ranges`),
+    /// all evaluated in one parallel region (`shared::Region`). Phase 1: the pairs that cross
+    /// from a range into a later one are evaluated, in chunks of their owners that the jobs
+    /// claim as they come free, and their results kept. Phase 2, once every chunk is done, each
+    /// range in parallel: every particle's sum starts from gravity
     /// and the cross pairs where it is j; then the owners of the range, in blocks of
     /// `OWNER_BLOCK`, evaluate their pairs in slot order (`pairs::PendingPairs::block`: the
     /// contact test of every pair first, then the touching ones through the batched law),
