@@ -18,11 +18,11 @@ pub const BATCH: usize = 64;
 pub struct BatchIn {
     /// Number of lanes in use.
     pub len: usize,
-    /// r_i − r_j with periodic images resolved [m], and its squared length [m²].
+    /// r_i − r_j with periodic images resolved [m] (the law takes its squared length as
+    /// `DVec3::length_squared` does: (x x + y y) + z z).
     pub rx: [f64; BATCH],
     pub ry: [f64; BATCH],
     pub rz: [f64; BATCH],
-    pub d2: [f64; BATCH],
     /// Radii a_i, a_j [m].
     pub ai: [f64; BATCH],
     pub aj: [f64; BATCH],
@@ -66,14 +66,15 @@ pub struct BatchOut {
     /// True where the contact sat on the Coulomb limit.
     pub sliding: [bool; BATCH],
     /// Geometry, for what is computed per contact afterwards (work of prescribed partners,
-    /// rolling and torsion): unit normal, overlap [m], levers a − δ/2 [m].
+    /// rolling and torsion; written only when `evaluate` is asked for it): unit normal,
+    /// overlap [m], levers a − δ/2 [m].
     pub nx: [f64; BATCH],
     pub ny: [f64; BATCH],
     pub nz: [f64; BATCH],
     pub overlap: [f64; BATCH],
     pub lever_i: [f64; BATCH],
     pub lever_j: [f64; BATCH],
-    /// Magnitude of the normal force along n [N].
+    /// Magnitude of the normal force along n [N] (with the geometry).
     pub fn_mag: [f64; BATCH],
 }
 
@@ -85,7 +86,6 @@ impl Default for BatchIn {
             rx: z,
             ry: z,
             rz: z,
-            d2: z,
             ai: z,
             aj: z,
             dvx: z,
@@ -134,33 +134,36 @@ impl Default for BatchOut {
 }
 
 /// Evaluates the law on the first `inp.len` lanes of `inp` with the springs advanced by v_t `dt`
-/// (with AVX2 where the CPU has it; the results are the same bits either way).
+/// (with AVX2 where the CPU has it; the results are the same bits either way). With
+/// `geometry`, also writes each lane's geometry and normal force magnitude (`BatchOut::nx` to
+/// `fn_mag`), which only rolling and torsion and the work of prescribed partners need.
 #[allow(unsafe_code)]
-pub fn evaluate(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut) {
+pub fn evaluate(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut, geometry: bool) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: `evaluate_avx2` only requires AVX2, which the CPU was just found to have.
-        unsafe { evaluate_avx2(law, dt, inp, out) };
+        unsafe { evaluate_avx2(law, dt, inp, out, geometry) };
         return;
     }
-    evaluate_lanes(law, dt, inp, out);
+    evaluate_lanes(law, dt, inp, out, geometry);
 }
 
 /// `evaluate_lanes` compiled for AVX2: one 256-bit instruction per `F4` operation (and twice
 /// the registers of SSE2, so few spills). No FMA: products and sums stay separately rounded.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn evaluate_avx2(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut) {
-    evaluate_lanes(law, dt, inp, out);
+fn evaluate_avx2(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut, geometry: bool) {
+    evaluate_lanes(law, dt, inp, out, geometry);
 }
 
 /// The law over the lanes, for the instruction set the caller was compiled for.
 #[inline(always)]
-pub fn evaluate_lanes(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut) {
-    if law.has_friction() {
-        lanes::<true>(law, dt, inp, out);
-    } else {
-        lanes::<false>(law, dt, inp, out);
+pub fn evaluate_lanes(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut, geometry: bool) {
+    match (law.has_friction(), geometry) {
+        (true, true) => lanes::<true, true>(law, dt, inp, out),
+        (true, false) => lanes::<true, false>(law, dt, inp, out),
+        (false, true) => lanes::<false, true>(law, dt, inp, out),
+        (false, false) => lanes::<false, false>(law, dt, inp, out),
     }
 }
 
@@ -266,7 +269,7 @@ impl M4 {
 }
 
 #[inline(always)]
-fn lanes<const FRICTION: bool>(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut) {
+fn lanes<const FRICTION: bool, const GEOMETRY: bool>(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut) {
     let (kn, gamma_n) = (F4::splat(law.normal.kn), F4::splat(law.normal.gamma_n));
     let (kt, gamma_t, mu) =
         (F4::splat(law.tangential.kt), F4::splat(law.tangential.gamma_t), F4::splat(law.tangential.mu));
@@ -278,10 +281,11 @@ fn lanes<const FRICTION: bool>(law: &Law, dt: f64, inp: &BatchIn, out: &mut Batc
         // pair_geometry
         let (ai, aj) = (ld(&inp.ai), ld(&inp.aj));
         let sum = ai + aj;
-        let d = ld(&inp.d2).sqrt();
+        let (sepx, sepy, sepz) = (ld(&inp.rx), ld(&inp.ry), ld(&inp.rz));
+        let d = ((sepx * sepx) + (sepy * sepy) + (sepz * sepz)).sqrt();
         let overlap = sum - d;
         let inv_d = F4::splat(1.0) / d;
-        let (nx, ny, nz) = (ld(&inp.rx) * inv_d, ld(&inp.ry) * inv_d, ld(&inp.rz) * inv_d);
+        let (nx, ny, nz) = (sepx * inv_d, sepy * inv_d, sepz * inv_d);
         let lever_i = ai - half * overlap;
         let lever_j = aj - half * overlap;
         // contact_velocity: v_i − v_j − (lever_i ω_i + lever_j ω_j) × n
@@ -297,13 +301,15 @@ fn lanes<const FRICTION: bool>(law: &Law, dt: f64, inp: &BatchIn, out: &mut Batc
         let fn_mag = if law.normal.no_attraction { f_trial.max0() } else { f_trial };
         let (fnx, fny, fnz) = (fn_mag * nx, fn_mag * ny, fn_mag * nz);
         let normal_loss = (kn * overlap - fn_mag) * v_n * dt;
-        nx.store(&mut out.nx, c);
-        ny.store(&mut out.ny, c);
-        nz.store(&mut out.nz, c);
-        overlap.store(&mut out.overlap, c);
-        lever_i.store(&mut out.lever_i, c);
-        lever_j.store(&mut out.lever_j, c);
-        fn_mag.store(&mut out.fn_mag, c);
+        if GEOMETRY {
+            nx.store(&mut out.nx, c);
+            ny.store(&mut out.ny, c);
+            nz.store(&mut out.nz, c);
+            overlap.store(&mut out.overlap, c);
+            lever_i.store(&mut out.lever_i, c);
+            lever_j.store(&mut out.lever_j, c);
+            fn_mag.store(&mut out.fn_mag, c);
+        }
         if !FRICTION {
             (fnx + zero).store(&mut out.fx, c);
             (fny + zero).store(&mut out.fy, c);
@@ -422,7 +428,6 @@ mod tests {
             b.rx[l] = r.x;
             b.ry[l] = r.y;
             b.rz[l] = r.z;
-            b.d2[l] = r.length_squared();
             b.ai[l] = ai;
             b.aj[l] = aj;
             let dv = vi - vj;
@@ -435,7 +440,9 @@ mod tests {
         (b, cases)
     }
 
-    fn assert_matches_scalar_law(law: &Law, dispatched: bool) {
+    /// `dispatched`: through `evaluate` (AVX2 where the CPU has it); `geometry`: ask for the
+    /// geometry outputs too (checked only then).
+    fn assert_matches_scalar_law(law: &Law, dispatched: bool, geometry: bool) {
         let mut rng = Rng::seed_from(7);
         let dt = 8e-6;
         let (mut sliding, mut quiet_groups) = (0, 0);
@@ -448,9 +455,9 @@ mod tests {
             };
             let mut out = BatchOut::default();
             if dispatched {
-                evaluate(law, dt, &inp, &mut out);
+                evaluate(law, dt, &inp, &mut out, geometry);
             } else {
-                evaluate_lanes(law, dt, &inp, &mut out);
+                evaluate_lanes(law, dt, &inp, &mut out, geometry);
             }
             for (l, &(r, ai, aj, vi, vj, wi, wj, spring)) in cases.iter().enumerate() {
                 let g = pair_geometry(r, ai, aj).expect("touching");
@@ -468,7 +475,6 @@ mod tests {
                         lane(&out.sx, &out.sy, &out.sz),
                         if law.has_friction() { c.spring } else { DVec3::ZERO },
                     ),
-                    ("normal", lane(&out.nx, &out.ny, &out.nz), g.n),
                 ] {
                     assert!(
                         same(got.x, want.x) && same(got.y, want.y) && same(got.z, want.z),
@@ -476,8 +482,15 @@ mod tests {
                     );
                 }
                 assert!(same(out.dissipated[l], diss), "lane {l} dissipated {} vs {diss}", out.dissipated[l]);
-                assert!(same(out.overlap[l], g.overlap) && same(out.lever_i[l], g.lever_i));
-                assert!(same(out.lever_j[l], g.lever_j));
+                if geometry {
+                    let n = lane(&out.nx, &out.ny, &out.nz);
+                    assert!(same(n.x, g.n.x) && same(n.y, g.n.y) && same(n.z, g.n.z), "lane {l} normal");
+                    assert!(same(out.overlap[l], g.overlap) && same(out.lever_i[l], g.lever_i));
+                    assert!(same(out.lever_j[l], g.lever_j));
+                    let f_n = out.fn_mag[l] * g.n;
+                    let same_fn = same(f_n.x, c.f_normal.x) && same(f_n.y, c.f_normal.y) && same(f_n.z, c.f_normal.z);
+                    assert!(same_fn, "lane {l} normal force magnitude");
+                }
                 assert_eq!(out.sliding[l], c.sliding, "lane {l}");
                 sliding += c.sliding as usize;
             }
@@ -494,7 +507,9 @@ mod tests {
     #[test]
     fn batch_law_is_bit_identical_to_the_scalar_law() {
         for (mu, no_attraction) in [(0.5, false), (0.5, true), (0.01, true), (0.0, false), (0.0, true)] {
-            assert_matches_scalar_law(&law(mu, no_attraction), false);
+            for geometry in [true, false] {
+                assert_matches_scalar_law(&law(mu, no_attraction), false, geometry);
+            }
         }
     }
 
@@ -502,7 +517,9 @@ mod tests {
     fn dispatched_batch_law_is_bit_identical_to_the_scalar_law() {
         // On a CPU with AVX2 this runs the 4-wide code.
         for (mu, no_attraction) in [(0.5, false), (1.0, true), (0.0, true)] {
-            assert_matches_scalar_law(&law(mu, no_attraction), true);
+            for geometry in [true, false] {
+                assert_matches_scalar_law(&law(mu, no_attraction), true, geometry);
+            }
         }
     }
 }

@@ -381,7 +381,7 @@ impl PendingPairs {
                 let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
                 let owner = Owner::of(p, i);
                 let r = separation::<SEP>(frame, owner.x, partner_position::<SEP>(frame, p, j, image), list.shift[k]);
-                self.queue::<SEP>(frame, p, &owner, (j, image), (r, r.length_squared()), kl as usize, 0, blk);
+                self.queue::<SEP, false>(frame, p, &owner, (j, image), r, kl as usize, 0, blk);
             }
             s = stop;
             if self.inp.len == BATCH {
@@ -419,21 +419,21 @@ impl PendingPairs {
             open_pair(law, kl, blk, dropped);
             return None;
         }
-        self.queue::<SEP>(frame, p, owner, (j, image), (r, d2), kl, dest, blk);
+        self.queue::<SEP, true>(frame, p, owner, (j, image), r, kl, dest, blk);
         Some(self.inp.len)
     }
 
     /// Queues the touching pair in range slot `kl` of `owner` and partner `j` (at `image`), whose
-    /// resolved separation is `r` with squared length `d2`.
+    /// resolved separation is `r`; with `CROSS` (phase 1), `dest` is its cross ordinal.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn queue<const SEP: u8>(
+    fn queue<const SEP: u8, const CROSS: bool>(
         &mut self,
         frame: &PairFrame,
         p: &StateView<'_>,
         owner: &Owner,
         (j, image): (usize, i8),
-        (r, d2): (DVec3, f64),
+        r: DVec3,
         kl: usize,
         dest: u32,
         blk: &BlockPairs<'_>,
@@ -449,14 +449,21 @@ impl PendingPairs {
         let dv = v_i - v_j;
         let (n, b) = (self.inp.len, &mut self.inp);
         assert!(n < BATCH, "the queue is flushed when full");
-        (b.rx[n], b.ry[n], b.rz[n], b.d2[n]) = (r.x, r.y, r.z, d2);
+        (b.rx[n], b.ry[n], b.rz[n]) = (r.x, r.y, r.z);
         (b.ai[n], b.aj[n]) = (a_i, a_j);
         (b.dvx[n], b.dvy[n], b.dvz[n]) = (dv.x, dv.y, dv.z);
         (b.wix[n], b.wiy[n], b.wiz[n]) = (w_i.x, w_i.y, w_i.z);
         (b.wjx[n], b.wjy[n], b.wjz[n]) = (w_j.x, w_j.y, w_j.z);
         (b.sx[n], b.sy[n], b.sz[n]) = (spring.x, spring.y, spring.z);
-        (self.slot[n], self.owner[n], self.partner[n], self.image[n]) = (kl as u32, owner.i as u32, j as u32, image);
-        self.dest[n] = dest;
+        (self.slot[n], self.owner[n], self.partner[n]) = (kl as u32, owner.i as u32, j as u32);
+        // Only a sector turns a partner's image (elsewhere it is 0 and nothing reads it), and
+        // only phase 1 has a destination.
+        if SEP == SEP_GENERAL || SEP == SEP_SECTOR {
+            self.image[n] = image;
+        }
+        if CROSS {
+            self.dest[n] = dest;
+        }
         b.len += 1;
     }
 
@@ -540,8 +547,8 @@ impl PendingPairs {
         if self.inp.len == 0 {
             return;
         }
-        batch::evaluate(law, dt, &self.inp, &mut self.out);
         let extras = law.has_spin_resistance() || p.any_prescribed;
+        batch::evaluate(law, dt, &self.inp, &mut self.out, extras);
         if !CROSS && !extras && frame.sector.is_none() {
             self.scatter_free(blk, audit);
             self.inp.len = 0;
