@@ -1,7 +1,7 @@
 //! The first half of a velocity-Verlet step for one block of particles: the half kick
 //! v += F/m h, ω += τ/I h (free particles), the work of gravity over the drift, the drift
-//! x += v dt with the periodic wrap (glued particles move rigidly with their wall) and the
-//! Verlet list's rebuild check.
+//! x += v dt with the periodic wrap (glued particles move rigidly with their wall), the
+//! Verlet list's rebuild check and, in a sector, which particles left it through a face.
 //!
 //! Blocks are the force evaluation's owner blocks (`neighbor::OWNER_BLOCK` particles), so the
 //! same code runs either as its own pass over the particles (`Simulation::step`) or fused into
@@ -10,7 +10,7 @@
 
 use glam::DVec3;
 
-use crate::boundary::PeriodicBox;
+use crate::boundary::{PeriodicBox, Sector};
 use crate::state::Kind;
 use crate::walls::{Motion, Wall};
 
@@ -23,6 +23,9 @@ pub struct DriftBlock {
     pub far: Vec<u32>,
     /// Free particles that wrapped across the periodic box, with the box edges they moved by.
     pub box_wraps: Vec<(usize, [i8; 3])>,
+    /// Particles that left the sector (slots, ascending) and through which face
+    /// (`Sector::crossing`, ±1), to be moved back by `Simulation::wrap_sector`.
+    pub sector_wraps: Vec<(u32, i8)>,
 }
 
 /// The constants of one drift.
@@ -40,6 +43,8 @@ pub struct Drift<'a> {
     /// Positions at the last build (empty: no list, nothing to check) and (skin/2)² [m²].
     pub reference: &'a [DVec3],
     pub limit2: f64,
+    /// The angular-periodic sector, if any.
+    pub sector: Option<Sector>,
 }
 
 /// The per-particle properties a drift reads, as slices of one block.
@@ -59,7 +64,7 @@ impl<'a> Drift<'a> {
         h: f64,
         gravity: DVec3,
         walls: &'a [Wall],
-        pbc: PeriodicBox,
+        (pbc, sector): (PeriodicBox, Option<Sector>),
         reference: &'a [DVec3],
         limit2: f64,
     ) -> Self {
@@ -70,7 +75,7 @@ impl<'a> Drift<'a> {
                 Motion::Translate { .. } => (1.0, 0.0),
             })
             .collect();
-        Self { dt, h, gravity, walls, turn, pbc, reference, limit2 }
+        Self { dt, h, gravity, walls, turn, pbc, reference, limit2, sector }
     }
 
     /// Kicks and drifts the block of particles from slot `first` (positions `xs`, velocities
@@ -126,6 +131,12 @@ impl<'a> Drift<'a> {
                 && (moved - *x0).length_squared() > self.limit2
             {
                 out.far.push((first + l) as u32);
+            }
+            if let Some(sec) = &self.sector {
+                let k = sec.crossing(*x);
+                if k != 0 {
+                    out.sector_wraps.push(((first + l) as u32, k as i8));
+                }
             }
         }
         out

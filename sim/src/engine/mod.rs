@@ -371,7 +371,7 @@ impl Simulation {
         let (reference, limit2) = self.pairs.displacement_reference();
         let n = self.particles.len();
         let reference = if reference.len() == n { reference } else { &[][..] };
-        let drift = Drift::new(self.dt, h, self.gravity, &self.walls, self.pbc, reference, limit2);
+        let drift = Drift::new(self.dt, h, self.gravity, &self.walls, (self.pbc, self.sector), reference, limit2);
         let Particles { pos, vel, omega, force, torque, mass, inv_mass, inv_inertia, kind, .. } = &mut self.particles;
         let (force, torque, mass, inv_mass, inv_inertia, kind) =
             (&*force, &*torque, &*mass, &*inv_mass, &*inv_inertia, &*kind);
@@ -407,9 +407,11 @@ impl Simulation {
         let pbc = self.pbc;
         let mut far = std::mem::take(&mut self.far);
         far.clear();
+        let mut sector_wraps = Vec::new();
         for block in blocks {
             self.audit.work_gravity += block.work_gravity;
             far.extend_from_slice(&block.far);
+            sector_wraps.extend_from_slice(&block.sector_wraps);
             for (idx, w) in block.box_wraps {
                 self.wall_candidates.mark(idx);
                 let delta = DVec3::new(w[0] as f64 * pbc.len.x, w[1] as f64 * pbc.len.y, w[2] as f64 * pbc.len.z);
@@ -420,7 +422,7 @@ impl Simulation {
             w.advance(dt);
         }
         if let Some(sector) = self.sector {
-            self.wrap_sector(&sector);
+            self.wrap_sector(&sector, &sector_wraps);
         }
         self.time += dt;
         // Far movers may reach a wall they were apart from at the build: candidates until the
@@ -438,15 +440,13 @@ impl Simulation {
         unbuilt || !self.pairs.covers_far_movers(&self.particles, &self.pbc, &self.far)
     }
 
-    /// Moves every particle that left the sector back through the opposite face, rotating its
+    /// Moves every particle that left the sector (`wraps`: slots in ascending order, with the
+    /// face each crossed, from the drift) back through the opposite face, rotating its
     /// position, velocity, spin and the springs it owns (sequential: wraps are rare).
-    fn wrap_sector(&mut self, sector: &Sector) {
-        let crossings: Vec<i32> = self.particles.pos.par_iter().map(|x| sector.crossing(*x)).collect();
+    fn wrap_sector(&mut self, sector: &Sector, wraps: &[(u32, i8)]) {
         let stride = self.wall_stride();
-        for (i, &k) in crossings.iter().enumerate() {
-            if k == 0 {
-                continue;
-            }
+        for &(i, k) in wraps {
+            let (i, k) = (i as usize, k as i32);
             let p = &mut self.particles;
             p.pos[i] = sector.rotate(p.pos[i], -k);
             p.vel[i] = sector.rotate(p.vel[i], -k);
@@ -520,7 +520,9 @@ impl Simulation {
         let (row, ii, jj, image, shift, ranges) = (&*row, &*ii, &*jj, &*image, &*shift, &*ranges);
         let reference = if ref_pos.len() == pos.len() { &ref_pos[..] } else { &[][..] };
         let drift = match kick {
-            Some(h) if fuse_next => Some(Drift::new(self.dt, h, gravity, walls, self.pbc, reference, limit2)),
+            Some(h) if fuse_next => {
+                Some(Drift::new(self.dt, h, gravity, walls, (self.pbc, self.sector), reference, limit2))
+            }
             _ => None,
         };
         let list = ListView { i: ii, row, j: jj, image, shift };
