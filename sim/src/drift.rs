@@ -88,16 +88,16 @@ impl<'a> Drift<'a> {
         ws: &mut [DVec3],
         p: BlockProps<'_>,
     ) -> DriftBlock {
-        // Compiled apart with and without a sector, so the loop without one holds no trace of it.
+        // Inlined apart with and without a sector, so the loop without one holds no trace of it.
         match &self.sector {
-            Some(sec) => self.kick_and_drift::<true>(first, xs, vs, ws, p, Some(sec)),
-            None => self.kick_and_drift::<false>(first, xs, vs, ws, p, None),
+            Some(sec) => self.kick_and_drift(first, xs, vs, ws, p, Some(sec)),
+            None => self.kick_and_drift(first, xs, vs, ws, p, None),
         }
     }
 
-    /// `block` for a frame with (`SECTOR`, `sector`) or without a sector.
+    /// `block` for a frame with or without a `sector`.
     #[inline(always)]
-    fn kick_and_drift<const SECTOR: bool>(
+    fn kick_and_drift(
         &self,
         first: usize,
         xs: &mut [DVec3],
@@ -150,7 +150,7 @@ impl<'a> Drift<'a> {
             {
                 out.far.push((first + l) as u32);
             }
-            if SECTOR && let Some(sec) = sector {
+            if let Some(sec) = sector {
                 let k = sec.crossing(*x);
                 if k != 0 {
                     out.sector_wraps.push(((first + l) as u32, k as i8));
