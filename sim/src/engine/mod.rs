@@ -570,7 +570,7 @@ impl Simulation {
                 while let Some(mut chunk) = region.claim() {
                     let c = chunk.chunk();
                     let ChunkParts { springs, spins, flags, results, cross, pos, vel, omega } = chunk.parts();
-                    let state = StateView { any_prescribed, pos, vel, omega, base: 0, radius, inv_mass };
+                    let state = StateView::new(any_prescribed, (pos, vel, omega), 0, radius, inv_mass);
                     let blk = BlockPairs {
                         springs,
                         spins,
@@ -617,8 +617,7 @@ impl Simulation {
                 for b0 in (s..e).step_by(OWNER_BLOCK) {
                     let b1 = (b0 + OWNER_BLOCK).min(e);
                     let mut audit = BlockAudit::default();
-                    let state =
-                        StateView { any_prescribed, pos: &*pos, vel: &*vel, omega: &*omega, base: s, radius, inv_mass };
+                    let state = StateView::new(any_prescribed, (&*pos, &*vel, &*omega), s, radius, inv_mass);
                     PENDING.with_borrow_mut(|pending| {
                         pending.inp.len = 0;
                         let owners = b0..b1;
@@ -864,7 +863,7 @@ fn wall_contacts(
     dt: f64,
 ) -> [f64; 2] {
     let mut audit = [0.0; 2];
-    let (x, radius) = (p.pos(a), p.radius[a]);
+    let (x, radius) = (p.pos(a), p.radius(a));
     for (w, wall) in walls.iter().enumerate() {
         match wall.geometry(x, radius) {
             None => {
@@ -920,7 +919,7 @@ fn wall_touching(
     if let Some(s) = wspin {
         let fn_mag = r.f_normal.dot(g.n);
         let w_rel = p.omega(a) - wall.spin_at(cp);
-        *t += law.spin_torque(g, p.radius[a], w_rel, fn_mag, s, dt);
+        *t += law.spin_torque(g, p.radius(a), w_rel, fn_mag, s, dt);
     }
     *wo = WallOut { touching: true, sliding: r.sliding, force: r.f_normal + r.f_tangential };
     *f += r.f_normal + r.f_tangential;

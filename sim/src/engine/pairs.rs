@@ -9,22 +9,56 @@ use crate::contact::batch::{self, BATCH, BatchIn, BatchOut};
 use crate::contact::{Geometry, Law, SpinSprings, energy, reduced_radius};
 use crate::neighbor::{FLAG_OPENED, FLAG_SLIDING, FLAG_TOUCHING, Ranges, shift_vectors};
 
-/// The particle state a force evaluation reads (while it writes forces and torques).
-/// Positions, velocities and spins may be one range's slice only, holding slots from `base`.
+/// The particle state a force evaluation reads (while it writes forces and torques): slices
+/// of one range's slots (or of every slot), holding slots from `base`, all of the same length
+/// (`StateView::new`), so that one bounds check covers every read of a particle.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct StateView<'a> {
     /// Some particle is glued or fixed (pairs may then take work from a prescribed partner).
     pub(super) any_prescribed: bool,
-    pub(super) pos: &'a [DVec3],
-    pub(super) vel: &'a [DVec3],
-    pub(super) omega: &'a [DVec3],
-    /// Slot of `vel[0]` and `omega[0]`.
-    pub(super) base: usize,
-    pub(super) radius: &'a [f64],
-    pub(super) inv_mass: &'a [f64],
+    pos: &'a [DVec3],
+    vel: &'a [DVec3],
+    omega: &'a [DVec3],
+    /// Radius [m] and inverse mass [1/kg].
+    radius: &'a [f64],
+    inv_mass: &'a [f64],
+    /// Slot of element 0 of every slice.
+    base: usize,
 }
 
-impl StateView<'_> {
+impl<'a> StateView<'a> {
+    /// The view of the slots `base..base + pos.len()`: `vel` and `omega` hold the same slots
+    /// as `pos`, `radius` and `inv_mass` every slot (cut here to the same ones).
+    pub(super) fn new(
+        any_prescribed: bool,
+        (pos, vel, omega): (&'a [DVec3], &'a [DVec3], &'a [DVec3]),
+        base: usize,
+        radius: &'a [f64],
+        inv_mass: &'a [f64],
+    ) -> Self {
+        let n = pos.len();
+        assert!(vel.len() == n && omega.len() == n, "positions, velocities and spins of the same slots");
+        let (radius, inv_mass) = (&radius[base..base + n], &inv_mass[base..base + n]);
+        Self { any_prescribed, pos, vel, omega, radius, inv_mass, base }
+    }
+
+    /// The same view with every slice cut, in the caller, to the length of `pos`: the compiler
+    /// then knows the lengths equal, and one bounds check of a slot serves all five arrays (the
+    /// pair loop's hot functions start with it).
+    #[inline(always)]
+    pub(super) fn aligned(&self) -> Self {
+        let n = self.pos.len();
+        Self {
+            any_prescribed: self.any_prescribed,
+            pos: self.pos,
+            vel: &self.vel[..n],
+            omega: &self.omega[..n],
+            radius: &self.radius[..n],
+            inv_mass: &self.inv_mass[..n],
+            base: self.base,
+        }
+    }
+
     #[inline(always)]
     pub(super) fn pos(&self, i: usize) -> DVec3 {
         self.pos[i - self.base]
@@ -38,6 +72,16 @@ impl StateView<'_> {
     #[inline(always)]
     pub(super) fn omega(&self, i: usize) -> DVec3 {
         self.omega[i - self.base]
+    }
+
+    #[inline(always)]
+    pub(super) fn radius(&self, i: usize) -> f64 {
+        self.radius[i - self.base]
+    }
+
+    #[inline(always)]
+    pub(super) fn inv_mass(&self, i: usize) -> f64 {
+        self.inv_mass[i - self.base]
     }
 }
 
@@ -64,7 +108,7 @@ pub(super) struct Owner {
 impl Owner {
     #[inline(always)]
     pub(super) fn of(p: &StateView<'_>, i: usize) -> Self {
-        Self { i, x: p.pos(i), a: p.radius[i], v: p.vel(i), w: p.omega(i) }
+        Self { i, x: p.pos(i), a: p.radius(i), v: p.vel(i), w: p.omega(i) }
     }
 }
 
@@ -76,6 +120,16 @@ pub(super) struct ListView<'a> {
     pub(super) j: &'a [u32],
     pub(super) image: &'a [i8],
     pub(super) shift: &'a [u8],
+}
+
+impl ListView<'_> {
+    /// The same view with `j`, `image` and `shift` cut, in the caller, to the length of `i`
+    /// (as `StateView::aligned`: one bounds check of a slot serves them all).
+    #[inline(always)]
+    pub(super) fn aligned(&self) -> Self {
+        let m = self.i.len();
+        Self { i: self.i, row: self.row, j: &self.j[..m], image: &self.image[..m], shift: &self.shift[..m] }
+    }
 }
 
 /// What a cross pair (owner and partner in different ranges) produced, kept from phase 1 for
@@ -248,6 +302,7 @@ pub(super) fn cross_chunk(
     mut blk: BlockPairs<'_>,
 ) {
     let mut unused = BlockAudit::default();
+    let (p, list) = (&p.aligned(), &list.aligned());
     PENDING.with_borrow_mut(|pending| {
         pending.inp.len = 0;
         for &a in &ranges.cross_owners[ranges.chunks[chunk]..ranges.chunks[chunk + 1]] {
@@ -309,6 +364,7 @@ impl PendingPairs {
         blk: &mut BlockPairs<'_>,
         audit: &mut BlockAudit,
     ) {
+        let (p, list) = (&p.aligned(), &list.aligned());
         let (mut touch, mut apart) = (std::mem::take(&mut self.touch), std::mem::take(&mut self.apart));
         let slots = list.row[owners.start] as usize..list.row[owners.end] as usize;
         // The owners with cross pairs, where their sums take the cross results (a block
@@ -414,7 +470,7 @@ impl PendingPairs {
         let kl = k - blk.first_pair;
         let r = separation::<SEP>(frame, owner.x, partner_position::<SEP>(frame, p, j, image), shift);
         let d2 = r.length_squared();
-        let sum = owner.a + p.radius[j];
+        let sum = owner.a + p.radius(j);
         if d2 >= sum * sum {
             open_pair(law, kl, blk, dropped);
             return None;
@@ -438,7 +494,7 @@ impl PendingPairs {
         dest: u32,
         blk: &BlockPairs<'_>,
     ) {
-        let (a_i, a_j) = (owner.a, p.radius[j]);
+        let (a_i, a_j) = (owner.a, p.radius(j));
         let (v_j, w_j) = if SEP == SEP_GENERAL || SEP == SEP_SECTOR {
             partner_motion(frame, p, j, image)
         } else {
@@ -514,14 +570,14 @@ impl PendingPairs {
         for l in 0..self.inp.len.min(BATCH) {
             let (kl, i, j) = (self.slot[l] as usize, self.owner[l] as usize, self.partner[l] as usize);
             self.work[l] = 0.0;
-            if spin || p.inv_mass[i] == 0.0 || p.inv_mass[j] == 0.0 {
+            if spin || p.inv_mass(i) == 0.0 || p.inv_mass(j) == 0.0 {
                 let f = DVec3::new(o.fx[l], o.fy[l], o.fz[l]);
                 let n = DVec3::new(o.nx[l], o.ny[l], o.nz[l]);
                 let g = Geometry { n, overlap: o.overlap[l], lever_i: o.lever_i[l], lever_j: o.lever_j[l] };
                 let (v_j, w_j) = partner_motion(frame, p, j, self.image[l]);
                 self.work[l] = prescribed_work(p, (i, j), &g, f, v_j, w_j, dt);
                 if let Some(s) = spins.get_mut(kl) {
-                    let a_red = reduced_radius(p.radius[i], p.radius[j]);
+                    let a_red = reduced_radius(p.radius(i), p.radius(j));
                     let fn_n = (o.fn_mag[l] * n).dot(n);
                     let t = law.spin_torque(&g, a_red, p.omega(i) - w_j, fn_n, s, dt);
                     (o.tix[l], o.tiy[l], o.tiz[l]) = (o.tix[l] + t.x, o.tiy[l] + t.y, o.tiz[l] + t.z);
@@ -659,7 +715,7 @@ fn classify<const SEP: u8, const CROSS: bool>(
         let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
         let r = separation::<SEP>(frame, p.pos(i), partner_position::<SEP>(frame, p, j, image), sh);
         let d2 = r.length_squared();
-        let sum = p.radius[i] + p.radius[j];
+        let sum = p.radius(i) + p.radius(j);
         // The same test as `push_if_touching` (a NaN separation counts as touching there too).
         let apart_now = d2 >= sum * sum;
         let touching = !apart_now;
@@ -685,9 +741,9 @@ pub(super) fn prescribed_work(
     w_j: DVec3,
     dt: f64,
 ) -> f64 {
-    if p.inv_mass[j] == 0.0 {
+    if p.inv_mass(j) == 0.0 {
         f.dot(v_j + g.lever_j * w_j.cross(g.n)) * dt
-    } else if p.inv_mass[i] == 0.0 {
+    } else if p.inv_mass(i) == 0.0 {
         -f.dot(p.vel(i) - g.lever_i * p.omega(i).cross(g.n)) * dt
     } else {
         0.0
