@@ -466,20 +466,42 @@ impl PairList {
         // a minimum-image test per candidate (the same bits: x − L is x + (−L)).
         let shifts = shift_vectors(pbc.len);
         let cell_shifts = grid.distinct_images() && site_pos.iter().all(|x| pbc.contains(*x));
-        let partners = |a: usize, stencil: &mut Vec<(usize, u8)>, out: &mut Vec<(u32, u32, i8, u8)>| {
-            let pa = particles.pos[a];
-            let ra = particles.radius[a];
-            let free_a = particles.kind[a] == Kind::Free;
+        // The highest particle slot in each cell: a particle finds partners of higher slot only
+        // (each pair once, as i < j), so a cell whose particles all come before it is skipped
+        // unread (about half of the stencil, the particles being in cell order since their last
+        // spatial sort).
+        let last_owner: Vec<u32> = (0..cells.start.len() - 1)
+            .into_par_iter()
+            .map(|c| {
+                cells.members[cells.start[c]..cells.start[c + 1]]
+                    .iter()
+                    .map(|&q| site_owner[q as usize])
+                    .max()
+                    .unwrap_or(0)
+            })
+            .collect();
+        // Plain slices, so that the writes to `out` cannot be taken for writes to the vectors'
+        // lengths and pointers, which the loop would otherwise load again for every candidate.
+        let (pos, radius, kind) = (&particles.pos[..], &particles.radius[..], &particles.kind[..]);
+        let (site_pos, site_owner, site_image) = (&site_pos[..], &site_owner[..], &site_image[..]);
+        let (members, start, last_owner) = (&cells.members[..], &cells.start[..], &last_owner[..]);
+        let partners = |a: usize, stencil: &mut Stencil, out: &mut Vec<(u32, u32, i8, u8)>| {
+            let pa = pos[a];
+            let ra = radius[a];
+            let free_a = kind[a] == Kind::Free;
             let first = out.len();
-            grid.stencil(grid.cell_of(pa), stencil);
-            for &(c, cell_shift) in stencil.iter() {
-                for &q in &cells.members[cells.start[c]..cells.start[c + 1]] {
+            grid.stencil_of(pa, stencil);
+            for &(c, cell_shift) in &stencil.cells {
+                if last_owner[c] as usize <= a {
+                    continue;
+                }
+                for &q in &members[start[c]..start[c + 1]] {
                     let q = q as usize;
                     let b = site_owner[q] as usize;
-                    if b <= a || (!free_a && particles.kind[b] != Kind::Free) {
+                    if b <= a || (!free_a && kind[b] != Kind::Free) {
                         continue;
                     }
-                    let cut = ra + particles.radius[b] + skin;
+                    let cut = ra + radius[b] + skin;
                     let d = pa - site_pos[q];
                     let (m, shift) = if cell_shifts {
                         (d + shifts[cell_shift as usize], cell_shift)
@@ -498,7 +520,7 @@ impl PairList {
         let blocks: Vec<Vec<(u32, u32, i8, u8)>> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
             .map(|blk| {
-                let mut stencil = Vec::with_capacity(27);
+                let mut stencil = Stencil::default();
                 let mut out = Vec::with_capacity(8 * BLOCK);
                 for a in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
                     partners(a, &mut stencil, &mut out);
@@ -507,16 +529,25 @@ impl PairList {
             })
             .collect();
         let total: usize = blocks.iter().map(Vec::len).sum();
-        let (mut new_i, mut new_j) = (Vec::with_capacity(total), Vec::with_capacity(total));
-        let (mut new_image, mut new_shift) = (Vec::with_capacity(total), Vec::with_capacity(total));
+        let (mut new_i, mut new_j) = (vec![0u32; total], vec![0u32; total]);
+        let (mut new_image, mut new_shift) = (vec![0i8; total], vec![0u8; total]);
+        // The blocks concatenated in parallel, each into its own stretch of the four arrays.
+        let mut pieces = Vec::with_capacity(blocks.len());
+        let (mut ri, mut rj, mut rm, mut rs) = (&mut new_i[..], &mut new_j[..], &mut new_image[..], &mut new_shift[..]);
         for block in &blocks {
-            for &(a, b, image, shift) in block {
-                new_i.push(a);
-                new_j.push(b);
-                new_image.push(image);
-                new_shift.push(shift);
-            }
+            let k = block.len();
+            let (hi, ti) = std::mem::take(&mut ri).split_at_mut(k);
+            let (hj, tj) = std::mem::take(&mut rj).split_at_mut(k);
+            let (hm, tm) = std::mem::take(&mut rm).split_at_mut(k);
+            let (hs, ts) = std::mem::take(&mut rs).split_at_mut(k);
+            pieces.push((block, hi, hj, hm, hs));
+            (ri, rj, rm, rs) = (ti, tj, tm, ts);
         }
+        pieces.into_par_iter().for_each(|(block, ci, cj, cm, cs)| {
+            for (l, &(a, b, image, shift)) in block.iter().enumerate() {
+                (ci[l], cj[l], cm[l], cs[l]) = (a, b, image, shift);
+            }
+        });
         // Carry springs: both lists are sorted by (i, j).
         let mut new_spring = vec![DVec3::ZERO; if self.springs_enabled { new_i.len() } else { 0 }];
         let carry_spring = self.springs_enabled && self.spring.len() == self.i.len();
@@ -773,6 +804,13 @@ pub fn spatial_order(pos: &[DVec3], cell: f64) -> Vec<u32> {
     keyed.into_iter().map(|(_, k)| k).collect()
 }
 
+/// The stencil of the cell at coordinates `at` (`CellGrid::stencil_of`).
+#[derive(Debug, Default)]
+struct Stencil {
+    cells: Vec<(usize, u8)>,
+    at: Option<[usize; 3]>,
+}
+
 /// Particles binned into cubic-ish cells (counting sort).
 #[derive(Debug, Clone)]
 struct CellMembers {
@@ -845,7 +883,9 @@ impl CellGrid {
     }
 
     fn coord(&self, p: DVec3, k: usize) -> usize {
-        let x = ((p[k] - self.origin[k]) / self.size[k]).floor();
+        // The conversion truncates toward zero, which is the floor for the non-negative
+        // values it is given (a negative or NaN quotient is clamped to 0 before).
+        let x = (p[k] - self.origin[k]) / self.size[k];
         (x.max(0.0) as usize).min(self.dims[k] - 1)
     }
 
@@ -864,11 +904,26 @@ impl CellGrid {
     /// the `shift_code` of the periodic image it stands for (meaningful when
     /// `distinct_images`).
     fn stencil(&self, cell: usize, out: &mut Vec<(usize, u8)>) {
-        out.clear();
         let x = cell % self.dims[0];
         let y = (cell / self.dims[0]) % self.dims[1];
         let z = cell / (self.dims[0] * self.dims[1]);
-        let c = [x, y, z];
+        self.stencil_at([x, y, z], out);
+    }
+
+    /// `stencil` of the cell holding `p` (`cell_of`) into `out`, unless `out` holds it already
+    /// (consecutive particles often share a cell).
+    fn stencil_of(&self, p: DVec3, out: &mut Stencil) {
+        let c = [self.coord(p, 0), self.coord(p, 1), self.coord(p, 2)];
+        if out.at != Some(c) {
+            self.stencil_at(c, &mut out.cells);
+            out.at = Some(c);
+        }
+    }
+
+    /// `stencil` of the cell at coordinates `c`. No division: a neighbour coordinate wraps by
+    /// one box edge at most.
+    fn stencil_at(&self, c: [usize; 3], out: &mut Vec<(usize, u8)>) {
+        out.clear();
         // Up to three distinct coordinates per axis (fewer when an axis has < 3 cells), kept in
         // fixed arrays: this runs once per particle and rebuild.
         // A cell reached by wrapping below 0 holds sites one box edge up: their image is the
@@ -876,27 +931,37 @@ impl CellGrid {
         let mut ranges = [[(0usize, 0i8); 3]; 3];
         let mut counts = [0usize; 3];
         for k in 0..3 {
-            let d = self.dims[k] as isize;
-            for off in -1isize..=1 {
+            let d = self.dims[k];
+            for off in [-1isize, 0, 1] {
                 let v = c[k] as isize + off;
-                let (v, s) = if self.periodic[k] {
-                    (v.rem_euclid(d), (v < 0) as i8 - (v >= d) as i8)
-                } else if v < 0 || v >= d {
-                    continue;
+                let (v, s) = if v < 0 {
+                    if !self.periodic[k] {
+                        continue;
+                    }
+                    // v is −1: the top cell.
+                    (d - 1, 1)
+                } else if v as usize >= d {
+                    if !self.periodic[k] {
+                        continue;
+                    }
+                    (v as usize - d, -1)
                 } else {
-                    (v, 0)
+                    (v as usize, 0)
                 };
-                let v = v as usize;
-                if !ranges[k][..counts[k]].iter().any(|&(u, _)| u == v) {
-                    ranges[k][counts[k]] = (v, s);
-                    counts[k] += 1;
+                // Only an axis of fewer than 3 cells meets a coordinate twice.
+                if d < 3 && ranges[k][..counts[k]].iter().any(|&(u, _)| u == v) {
+                    continue;
                 }
+                ranges[k][counts[k]] = (v, s);
+                counts[k] += 1;
             }
         }
+        let (d0, d1) = (self.dims[0], self.dims[1]);
         for &(zz, sz) in &ranges[2][..counts[2]] {
             for &(yy, sy) in &ranges[1][..counts[1]] {
+                let row = (zz * d1 + yy) * d0;
                 for &(xx, sx) in &ranges[0][..counts[0]] {
-                    out.push(((zz * self.dims[1] + yy) * self.dims[0] + xx, shift_code([sx, sy, sz])));
+                    out.push((row + xx, shift_code([sx, sy, sz])));
                 }
             }
         }
@@ -988,6 +1053,62 @@ mod tests {
             }
         }
         assert_eq!(list.len(), brute);
+    }
+
+    /// The pairs and periodic shifts of a brute-force search over every pair (i < j, minimum
+    /// image).
+    fn brute_force_pairs(particles: &Particles, pbc: &PeriodicBox, skin: f64) -> Vec<(u32, u32, u8)> {
+        let mut brute = Vec::new();
+        for a in 0..particles.len() {
+            for b in a + 1..particles.len() {
+                let cut = particles.radius[a] + particles.radius[b] + skin;
+                let d = particles.pos[a] - particles.pos[b];
+                let m = pbc.min_image(d);
+                if m.length_squared() < cut * cut {
+                    brute.push((a as u32, b as u32, shift_of(d, m)));
+                }
+            }
+        }
+        brute
+    }
+
+    /// Regression for the search's shortcuts (session 12): the cells whose particles all come
+    /// before a particle are skipped, which only the spatially sorted slots of a run exercise
+    /// (random slots rarely allow it), and the stencil wraps without a division, which an axis
+    /// of only two cells tests (there a neighbour cell is met twice). Against brute force, with
+    /// the shifts.
+    #[test]
+    fn list_matches_brute_force_in_spatial_order_and_across_a_two_cell_periodic_axis() {
+        let skin = 0.01;
+        // Spatially sorted slots, then moved a little (slot order no longer exactly cell order).
+        let mut particles = random_particles(2000, 1.0, 11);
+        let order = spatial_order(&particles.pos, 2.0 * particles.radius_max() + skin);
+        particles.permute(&order);
+        let pbc = PeriodicBox::new(DVec3::ZERO, DVec3::splat(1.0), [true, true, false]);
+        let mut rng = Rng::seed_from(5);
+        for p in particles.pos.iter_mut() {
+            *p = pbc.wrap(*p + DVec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.005);
+        }
+        let mut list = PairList::new(skin, false);
+        list.rebuild(&particles, &pbc, None);
+        let got: Vec<(u32, u32, u8)> = (0..list.len()).map(|k| (list.i[k], list.j[k], list.shift[k])).collect();
+        assert_eq!(got, brute_force_pairs(&particles, &pbc, skin));
+        assert!(got.len() > 1000, "{} pairs", got.len());
+        // A box of two cells along x (periodic, just over twice the range) and three along y.
+        let mut particles = random_particles(300, 1.0, 12);
+        let range = 2.0 * particles.radius_max() + skin;
+        let size = DVec3::new(2.05 * range, 3.05 * range, 1.0);
+        for p in particles.pos.iter_mut() {
+            *p *= size;
+        }
+        let pbc = PeriodicBox::new(DVec3::ZERO, size, [true, true, false]);
+        let (_, grid) = CellGrid::bin(&particles.pos, &pbc, range);
+        assert_eq!(&grid.dims[..2], &[2, 3]);
+        list.rebuild(&particles, &pbc, None);
+        let got: Vec<(u32, u32, u8)> = (0..list.len()).map(|k| (list.i[k], list.j[k], list.shift[k])).collect();
+        let brute = brute_force_pairs(&particles, &pbc, skin);
+        assert_eq!(got, brute);
+        assert!(brute.iter().any(|&(_, _, s)| s != NO_SHIFT), "pairs across the periodic faces");
     }
 
     /// The cell list finds exactly the pairs a brute-force search finds, for polydisperse
