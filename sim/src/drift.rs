@@ -56,6 +56,10 @@ pub struct BlockProps<'a> {
     pub inv_mass: &'a [f64],
     pub inv_inertia: &'a [f64],
     pub kind: &'a [Kind],
+    /// The previous step's second half kick, by this half step [s], to apply first (fused
+    /// into the force evaluation, whose forces `force` and `torque` are): the same bits as
+    /// its own pass over the block before the drift, without the pass.
+    pub finish_kick: Option<f64>,
 }
 
 impl<'a> Drift<'a> {
@@ -116,6 +120,10 @@ impl<'a> Drift<'a> {
         let props = fs.iter().zip(ts).zip(ms.iter().zip(ims).zip(iis.iter().zip(ks)));
         for (l, (((x, v), w), ((f, t), ((m, &im), (ii, k))))) in parts.zip(props).enumerate() {
             if im != 0.0 {
+                if let Some(h) = p.finish_kick {
+                    *v += *f * (im * h);
+                    *w += *t * (ii * h);
+                }
                 *v += *f * (im * h);
                 *w += *t * (ii * h);
                 out.work_gravity += m * gravity.dot(*v) * dt;

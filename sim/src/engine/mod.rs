@@ -389,6 +389,7 @@ impl Simulation {
                     inv_mass: &inv_mass[r.clone()],
                     inv_inertia: &inv_inertia[r.clone()],
                     kind: &kind[r.clone()],
+                    finish_kick: None,
                 };
                 drift.block(r.start, xs, vs, ws, props)
             })
@@ -658,7 +659,9 @@ impl Simulation {
                             }
                         }
                     }
-                    if let Some(h) = kick {
+                    // The second half kick: in the drift's pass where the next step's first
+                    // half is fused in, else a pass of its own.
+                    if let (Some(h), None) = (kick, &drift) {
                         let (vs, ws) = (&mut vel[l0..l1], &mut omega[l0..l1]);
                         let inv = inv_mass[b0..b1].iter().zip(&inv_inertia[b0..b1]);
                         for (((v, w), (f, t)), (&im, &ii)) in
@@ -678,6 +681,7 @@ impl Simulation {
                             inv_mass: &inv_mass[b0..b1],
                             inv_inertia: &inv_inertia[b0..b1],
                             kind: &kind[b0..b1],
+                            finish_kick: kick,
                         };
                         let (xs, vs, ws) = (&mut pos[l0..l1], &mut vel[l0..l1], &mut omega[l0..l1]);
                         drifts.push(d.block(b0, xs, vs, ws, props));
