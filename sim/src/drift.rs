@@ -26,6 +26,9 @@ pub struct DriftBlock {
     /// Particles that left the sector (slots, ascending) and through which face
     /// (`Sector::crossing`, ±1), to be moved back by `Simulation::wrap_sector`.
     pub sector_wraps: Vec<(u32, i8)>,
+    /// The largest squared speed in the block after the kick [m²/s²] (each particle moved by
+    /// at most its speed times dt): infinite where some speed is not a number.
+    pub max_speed2: f64,
 }
 
 /// The constants of one drift.
@@ -158,6 +161,8 @@ impl<'a> Drift<'a> {
             {
                 out.far.push((first + l) as u32);
             }
+            let v2 = v.length_squared();
+            out.max_speed2 = if v2.is_nan() { f64::INFINITY } else { out.max_speed2.max(v2) };
             if let Some(sec) = sector {
                 let k = sec.crossing(*x);
                 if k != 0 {

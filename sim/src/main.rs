@@ -123,6 +123,10 @@ enum Command {
         /// evaluation as runs do (the same bits; for measuring what the fusion gains).
         #[arg(long)]
         unfused: bool,
+        /// Test every Verlet pair in every step, without the near list of the pairs that can
+        /// touch before its next build (the same bits; for measuring what the near list gains).
+        #[arg(long)]
+        no_near_list: bool,
         /// After the timed steps, also time this many list builds of the final state (each
         /// from the same positions; reported as the median ms per build).
         #[arg(long, value_name = "N", default_value_t = 0)]
@@ -190,8 +194,8 @@ fn real_main() -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Some(Command::Bench { scene, preset, from, steps, warmup, threads, unfused, builds }) => {
-            let timing = BenchTiming { steps, warmup, threads, unfused, extra_builds: builds };
+        Some(Command::Bench { scene, preset, from, steps, warmup, threads, unfused, no_near_list, builds }) => {
+            let timing = BenchTiming { steps, warmup, threads, unfused, no_near_list, extra_builds: builds };
             bench(scene.as_ref(), preset.as_deref(), from.as_ref(), timing)
         }
         Some(Command::Resume { log, out, force, quiet, threads }) => run_scene(RunArgs {
@@ -337,6 +341,7 @@ struct BenchTiming {
     warmup: u64,
     threads: Option<usize>,
     unfused: bool,
+    no_near_list: bool,
     extra_builds: usize,
 }
 
@@ -346,7 +351,7 @@ fn bench(
     from: Option<&PathBuf>,
     timing: BenchTiming,
 ) -> anyhow::Result<ExitCode> {
-    let BenchTiming { steps, warmup, threads, unfused, extra_builds } = timing;
+    let BenchTiming { steps, warmup, threads, unfused, no_near_list, extra_builds } = timing;
     if let Some(t) = threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
     }
@@ -356,6 +361,7 @@ fn bench(
         None => load(scene_path, preset)?,
     };
     let mut sim = scene::build(&spec)?.sim;
+    sim.pairs.near.enabled = !no_near_list;
     if let Some(p) = &parent {
         snapshot::restore(&mut sim, &p.checkpoint).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
         // A run sorts its particles every `SORT_EVERY_STEPS`; a log written by another version
@@ -382,6 +388,7 @@ fn bench(
     sim.timers = Default::default();
     let (builds0, build_s0) = (sim.pairs.builds, sim.pairs.build_seconds);
     let far0 = sim.pairs.far_stats;
+    let near0 = sim.pairs.near.clone();
     let (mut contacts, mut samples, mut done) = (0u64, 0u64, 0u64);
     let started = std::time::Instant::now();
     while done < steps {
@@ -443,6 +450,15 @@ fn bench(
         far.kept_steps - far0.kept_steps,
         far.uncovered - far0.uncovered,
         far.over_budget - far0.over_budget
+    );
+    let near = &sim.pairs.near;
+    let near_builds = near.builds - near0.builds;
+    println!(
+        "near list                  {:.1} builds per 1000 steps, {:.1} % of the pairs tested per step (of those not crossing ranges, at its builds), {:.3} ms per build",
+        1000.0 * near_builds as f64 / steps as f64,
+        100.0 * (near.kept - near0.kept) as f64
+            / ((near.kept + near.filtered) - (near0.kept + near0.filtered)).max(1) as f64,
+        1e3 * (near.seconds - near0.seconds) / near_builds.max(1) as f64
     );
     let builds = sim.pairs.builds - builds0;
     println!(

@@ -409,6 +409,8 @@ impl Simulation {
         let mut far = std::mem::take(&mut self.far);
         far.clear();
         let mut sector_wraps = Vec::new();
+        let max_speed2 = blocks.iter().map(|b| b.max_speed2).fold(0.0, f64::max);
+        self.pairs.near.add_travel(max_speed2.sqrt() * dt);
         for block in blocks {
             self.audit.work_gravity += block.work_gravity;
             far.extend_from_slice(&block.far);
@@ -504,6 +506,7 @@ impl Simulation {
             "the pair list must be built for these particles before a force evaluation"
         );
         self.refresh_wall_candidates();
+        self.pairs.prepare_near(&self.particles, &self.pbc, self.sector.as_ref());
         let law = self.law;
         let dt = spring_dt;
         let geo = PairFrame::new(self.pbc, self.sector);
@@ -516,8 +519,9 @@ impl Simulation {
         let (radius, mass, inv_mass, inv_inertia, kind) = (&*radius, &*mass, &*inv_mass, &*inv_inertia, &*kind);
         let any_prescribed = inv_mass.contains(&0.0);
         let limit2 = self.pairs.displacement_reference().1;
-        let PairList { row, i: ii, j: jj, image, shift, spring, spin, flags, results, ranges, ref_pos, .. } =
+        let PairList { row, i: ii, j: jj, image, shift, spring, spin, flags, results, ranges, ref_pos, near, .. } =
             &mut self.pairs;
+        let near = near.usable();
         let (row, ii, jj, image, shift, ranges) = (&*row, &*ii, &*jj, &*image, &*shift, &*ranges);
         let reference = if ref_pos.len() == pos.len() { &ref_pos[..] } else { &[][..] };
         let drift = match kick {
@@ -526,7 +530,7 @@ impl Simulation {
             }
             _ => None,
         };
-        let list = ListView { i: ii, row, j: jj, image, shift };
+        let list = ListView { i: ii, row, j: jj, image, shift, near };
         let store_results = !fuse_next;
         let bounds = &ranges.bounds;
         let slot_bounds: Vec<usize> = bounds.iter().map(|&a| row[a] as usize).collect();
@@ -620,7 +624,7 @@ impl Simulation {
                     let mut audit = BlockAudit::default();
                     let state = StateView::new(any_prescribed, (&*pos, &*vel, &*omega), s, radius, inv_mass);
                     PENDING.with_borrow_mut(|pending| {
-                        pending.inp.len = 0;
+                        pending.clear();
                         let owners = b0..b1;
                         match (geo.sector.is_some(), geo.separation) {
                             (false, Separation::Shifted) => pending.block::<SEP_SHIFTED>(
@@ -701,6 +705,8 @@ impl Simulation {
         }
         self.forces_valid = true;
         let fused = drift.is_some();
+        // Every listed pair's flags now say whether it holds springs (`neighbor::NearList`).
+        self.pairs.near.flags_current = true;
         // Each range's time, for the next build's split (`neighbor::Ranges::split`).
         for (t, r) in self.pairs.ranges.seconds.iter_mut().zip(&ranges_out) {
             *t += r.2;

@@ -120,6 +120,9 @@ pub(super) struct ListView<'a> {
     pub(super) j: &'a [u32],
     pub(super) image: &'a [i8],
     pub(super) shift: &'a [u8],
+    /// The near list's slots and per-owner starts (`neighbor::NearList`), where phase 2 tests
+    /// only those; None: every slot.
+    pub(super) near: Option<(&'a [u32], &'a [u32])>,
 }
 
 impl ListView<'_> {
@@ -128,7 +131,14 @@ impl ListView<'_> {
     #[inline(always)]
     pub(super) fn aligned(&self) -> Self {
         let m = self.i.len();
-        Self { i: self.i, row: self.row, j: &self.j[..m], image: &self.image[..m], shift: &self.shift[..m] }
+        Self {
+            i: self.i,
+            row: self.row,
+            j: &self.j[..m],
+            image: &self.image[..m],
+            shift: &self.shift[..m],
+            near: self.near,
+        }
     }
 }
 
@@ -263,6 +273,8 @@ pub(super) struct PendingPairs {
     pub(super) dest: [u32; BATCH],
     /// Work of a prescribed partner per lane [J] (`extras`).
     work: [f64; BATCH],
+    /// Some queued lane has a prescribed particle (glued or fixed: `extras` applies).
+    pub(super) prescribed: bool,
     /// A block's local pair slots (relative to the range), touching and not (`classify`).
     pub(super) touch: Vec<u32>,
     pub(super) apart: Vec<u32>,
@@ -279,6 +291,7 @@ impl Default for PendingPairs {
             image: [0; BATCH],
             dest: [0; BATCH],
             work: [0.0; BATCH],
+            prescribed: false,
             touch: Vec::new(),
             apart: Vec::new(),
         }
@@ -304,7 +317,7 @@ pub(super) fn cross_chunk(
     let mut unused = BlockAudit::default();
     let (p, list) = (&p.aligned(), &list.aligned());
     PENDING.with_borrow_mut(|pending| {
-        pending.inp.len = 0;
+        pending.clear();
         for &a in &ranges.cross_owners[ranges.chunks[chunk]..ranges.chunks[chunk + 1]] {
             let a = a as usize;
             let cs = ranges.cross_start[a] as usize;
@@ -372,10 +385,32 @@ impl PendingPairs {
         let co = &ranges.cross_owners;
         let c0 = co.partition_point(|&a| (a as usize) < owners.start);
         let c1 = co.partition_point(|&a| (a as usize) < owners.end);
-        let (nt, na) = if c0 < c1 {
-            classify::<SEP, true>(frame, p, list, &ranges.cross_start, slots, blk.first_pair, &mut touch, &mut apart)
-        } else {
-            classify::<SEP, false>(frame, p, list, &ranges.cross_start, slots, blk.first_pair, &mut touch, &mut apart)
+        let (nt, na) = match list.near {
+            // The near slots hold no cross slot.
+            Some((near, first)) => {
+                let near = &near[first[owners.start] as usize..first[owners.end] as usize];
+                classify_near::<SEP>(frame, p, list, near, blk.first_pair, &mut touch, &mut apart)
+            }
+            None if c0 < c1 => classify::<SEP, true>(
+                frame,
+                p,
+                list,
+                &ranges.cross_start,
+                slots,
+                blk.first_pair,
+                &mut touch,
+                &mut apart,
+            ),
+            None => classify::<SEP, false>(
+                frame,
+                p,
+                list,
+                &ranges.cross_start,
+                slots,
+                blk.first_pair,
+                &mut touch,
+                &mut apart,
+            ),
         };
         let (touch_s, apart_s) = (&touch[..nt], &apart[..na]);
         let (mut t, mut u) = (0, 0);
@@ -511,6 +546,9 @@ impl PendingPairs {
         (b.wix[n], b.wiy[n], b.wiz[n]) = (w_i.x, w_i.y, w_i.z);
         (b.wjx[n], b.wjy[n], b.wjz[n]) = (w_j.x, w_j.y, w_j.z);
         (b.sx[n], b.sy[n], b.sz[n]) = (spring.x, spring.y, spring.z);
+        if p.any_prescribed {
+            self.prescribed |= (p.inv_mass(owner.i) == 0.0) | (p.inv_mass(j) == 0.0);
+        }
         (self.slot[n], self.owner[n], self.partner[n]) = (kl as u32, owner.i as u32, j as u32);
         // Only a sector turns a partner's image (elsewhere it is 0 and nothing reads it), and
         // only phase 1 has a destination.
@@ -603,11 +641,12 @@ impl PendingPairs {
         if self.inp.len == 0 {
             return;
         }
-        let extras = law.has_spin_resistance() || p.any_prescribed;
+        // Only a batch with a prescribed particle in some lane needs its work (`extras`).
+        let extras = law.has_spin_resistance() || self.prescribed;
         batch::evaluate(law, dt, &self.inp, &mut self.out, extras);
         if !CROSS && !extras && frame.sector.is_none() {
             self.scatter_free(blk, audit);
-            self.inp.len = 0;
+            self.clear();
             return;
         }
         if extras {
@@ -638,7 +677,14 @@ impl PendingPairs {
                 audit.work += work;
             }
         }
+        self.clear();
+    }
+
+    /// Empties the queue.
+    #[inline(always)]
+    pub(super) fn clear(&mut self) {
         self.inp.len = 0;
+        self.prescribed = false;
     }
 }
 
@@ -712,13 +758,7 @@ fn classify<const SEP: u8, const CROSS: bool>(
         let local = !CROSS || k < cross_start[i] as usize;
         // A cross slot's partner lies in another range: the owner stands in for it.
         let j = if local { j as usize } else { i };
-        let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
-        let r = separation::<SEP>(frame, p.pos(i), partner_position::<SEP>(frame, p, j, image), sh);
-        let d2 = r.length_squared();
-        let sum = p.radius(i) + p.radius(j);
-        // The same test as `push_if_touching` (a NaN separation counts as touching there too).
-        let apart_now = d2 >= sum * sum;
-        let touching = !apart_now;
+        let touching = !is_apart::<SEP>(frame, p, list, k, (i, j), sh);
         let kl = (k - first_pair) as u32;
         touch[nt.min(slots.len() - 1)] = kl;
         apart[na.min(slots.len() - 1)] = kl;
@@ -726,6 +766,58 @@ fn classify<const SEP: u8, const CROSS: bool>(
         na += (!touching & local) as usize;
     }
     (nt, na)
+}
+
+/// `classify` for the near list's slots `near` (ascending, none a cross slot).
+#[inline(always)]
+fn classify_near<const SEP: u8>(
+    frame: &PairFrame,
+    p: &StateView<'_>,
+    list: &ListView<'_>,
+    near: &[u32],
+    first_pair: usize,
+    touch: &mut Vec<u32>,
+    apart: &mut Vec<u32>,
+) -> (usize, usize) {
+    if touch.len() < near.len() {
+        touch.resize(near.len(), 0);
+        apart.resize(near.len(), 0);
+    }
+    if near.is_empty() {
+        return (0, 0);
+    }
+    let (touch, apart) = (&mut touch[..near.len()], &mut apart[..near.len()]);
+    let (mut nt, mut na) = (0, 0);
+    for &k in near {
+        let k = k as usize;
+        let (i, j) = (list.i[k] as usize, list.j[k] as usize);
+        let touching = !is_apart::<SEP>(frame, p, list, k, (i, j), list.shift[k]);
+        let kl = (k - first_pair) as u32;
+        touch[nt.min(near.len() - 1)] = kl;
+        apart[na.min(near.len() - 1)] = kl;
+        nt += touching as usize;
+        na += !touching as usize;
+    }
+    (nt, na)
+}
+
+/// The contact test of pair slot `k` of owner i and partner j (`shift`: its `shift_code`):
+/// true where the pair does not touch, as `push_if_touching` tests it (a NaN separation
+/// counts as touching there too).
+#[inline(always)]
+fn is_apart<const SEP: u8>(
+    frame: &PairFrame,
+    p: &StateView<'_>,
+    list: &ListView<'_>,
+    k: usize,
+    (i, j): (usize, usize),
+    shift: u8,
+) -> bool {
+    let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
+    let r = separation::<SEP>(frame, p.pos(i), partner_position::<SEP>(frame, p, j, image), shift);
+    let d2 = r.length_squared();
+    let sum = p.radius(i) + p.radius(j);
+    d2 >= sum * sum
 }
 
 /// Work done on a touching pair by a prescribed partner over the step [J]: the force on i, `f`,

@@ -11,11 +11,13 @@
 //! every per-particle force sum has a fixed order whatever the thread count.
 
 mod far;
+mod near;
 
 use glam::DVec3;
 use rayon::prelude::*;
 
 pub use far::{FAR_BUDGET, FarStats};
+pub use near::{NEAR_BUILD_COST, NEAR_LIFE, NEAR_OFF_BUILDS, NearList};
 
 use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::SpinSprings;
@@ -76,6 +78,8 @@ pub struct PairList {
     /// Far-mover checks allowed between two builds, as a fraction of the particle count
     /// (`FAR_BUDGET`; 0: rebuild as soon as any particle moved more than skin/2).
     pub far_budget: f64,
+    /// The pairs a step tests: those that can touch before the near list's next build (`near`).
+    pub near: NearList,
 }
 
 /// Particles per block of owners in the force evaluation: ranges start at multiples of it, and
@@ -321,7 +325,7 @@ pub struct BoxTooSmall {
 impl PairList {
     /// An empty list with skin `skin` [m]; `spin_enabled` keeps rolling and torsion springs.
     pub fn new(skin: f64, spin_enabled: bool) -> Self {
-        Self { skin, spin_enabled, far_budget: FAR_BUDGET, ..Default::default() }
+        Self { skin, spin_enabled, far_budget: FAR_BUDGET, near: NearList::new(), ..Default::default() }
     }
 
     pub fn len(&self) -> usize {
@@ -330,7 +334,14 @@ impl PairList {
 
     /// An empty list that keeps tangential springs when `springs` and spin springs when `spin`.
     pub fn with_springs(skin: f64, springs: bool, spin: bool) -> Self {
-        Self { skin, spin_enabled: spin, springs_enabled: springs, far_budget: FAR_BUDGET, ..Default::default() }
+        Self {
+            skin,
+            spin_enabled: spin,
+            springs_enabled: springs,
+            far_budget: FAR_BUDGET,
+            near: NearList::new(),
+            ..Default::default()
+        }
     }
 
     /// Keeps (zero-initialised) or drops the tangential springs, e.g. when friction is switched
@@ -399,6 +410,7 @@ impl PairList {
             + self.bins.as_ref().map_or(0, |b| b.cells.start.capacity() * 8 + b.cells.members.capacity() * 4)
             + self.far_mark.capacity()
             + self.far_cells.capacity() * 8
+            + (self.near.slots.capacity() + self.near.first.capacity()) * 4
     }
 
     pub fn is_empty(&self) -> bool {
@@ -609,6 +621,7 @@ impl PairList {
         self.build_seconds += started.elapsed().as_secs_f64();
         self.far_since_build = 0;
         self.bins = (sector.is_none() && cell_shifts).then_some(far::BuildBins { cells, grid });
+        self.near.invalidate(true);
     }
 
     /// Sets the springs of listed pairs from `(i, j, spring, spin springs)` sorted by (i, j)
@@ -629,6 +642,7 @@ impl PairList {
                 }
             }
         }
+        self.near.invalidate(false);
     }
 
     /// Particle `p` wrapped across a sector face: its position, velocity and spin were rotated
@@ -734,6 +748,7 @@ impl PairList {
         self.flags = vec![0; m];
         self.ref_pos.clear();
         self.bins = None;
+        self.near.invalidate(false);
         self.row.clear();
         self.col_offsets.clear();
         self.col_entries.clear();

@@ -6,6 +6,7 @@ use shearcell_sim::Simulation;
 use shearcell_sim::boundary::PeriodicBox;
 use shearcell_sim::config::ContactParams;
 use shearcell_sim::contact::Law;
+use shearcell_sim::rng::Rng;
 use shearcell_sim::state::{Kind, Particles};
 use shearcell_sim::walls::{Motion, Shape, Wall};
 
@@ -162,4 +163,40 @@ pub fn fast_sheared_split_bottom(particles: usize) -> Simulation {
     split_bottom::set_rotation(&mut sim.walls, 40.0 * sb.omega());
     sim.sync_glued();
     sim
+}
+
+pub const SPACING: f64 = 2.4 * A0;
+pub const SIDE: usize = 7;
+
+/// A loose, frictional gas on a lattice (random velocities of `gas_speed` [m/s] per axis) in a
+/// fully periodic box, with an empty corridor along x at (y, z) = (0, 0) of the lattice, and
+/// fast particles: two flying at each other along the corridor (each is a far mover long before
+/// it comes near the other, from beyond the other's cells at the build), and with `through`
+/// one through the gas across the periodic faces. With `prescribed`, the corridor's first and
+/// the one through the gas move at their constant velocities (partners of infinite mass: far
+/// movers that are not free).
+pub fn gas_with_fast_movers(seed: u64, gas_speed: f64, through: bool, prescribed: bool) -> (Particles, PeriodicBox) {
+    let l = SPACING * SIDE as f64;
+    let mut rng = Rng::seed_from(seed);
+    let mut p = Particles::default();
+    let mut id = 0;
+    for k in 0..SIDE * SIDE * SIDE {
+        let c = [k % SIDE, (k / SIDE) % SIDE, k / (SIDE * SIDE)];
+        if c[1] == 0 && c[2] == 0 {
+            continue; // the corridor
+        }
+        let x = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * SPACING + DVec3::splat(0.5 * SPACING);
+        let v = DVec3::new(rng.normal(), rng.normal(), rng.normal()) * gas_speed;
+        p.push(id, x, v, DVec3::ZERO, A0 * (0.8 + 0.4 * rng.uniform()), RHO, Kind::Free);
+        id += 1;
+    }
+    let fast_kind = if prescribed { Kind::Prescribed } else { Kind::Free };
+    let corridor = |x: f64| DVec3::new(x, 0.5 * SPACING, 0.5 * SPACING);
+    p.push(id, corridor(0.5 * SPACING), DVec3::X * 1.5, DVec3::ZERO, A0, RHO, fast_kind);
+    p.push(id + 1, corridor(4.5 * SPACING), -DVec3::X * 1.5, DVec3::ZERO, 0.9 * A0, RHO, Kind::Free);
+    if through {
+        let x = DVec3::new(3.0, 2.5, 4.0) * SPACING;
+        p.push(id + 2, x, DVec3::new(0.6, -1.1, 0.9), DVec3::ZERO, A0, RHO, fast_kind);
+    }
+    (p, PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [true; 3]))
 }
