@@ -273,8 +273,6 @@ pub(super) struct PendingPairs {
     pub(super) dest: [u32; BATCH],
     /// Work of a prescribed partner per lane [J] (`extras`).
     work: [f64; BATCH],
-    /// Some queued lane has a prescribed particle (glued or fixed: `extras` applies).
-    pub(super) prescribed: bool,
     /// A block's local pair slots (relative to the range), touching and not (`classify`).
     pub(super) touch: Vec<u32>,
     pub(super) apart: Vec<u32>,
@@ -291,7 +289,6 @@ impl Default for PendingPairs {
             image: [0; BATCH],
             dest: [0; BATCH],
             work: [0.0; BATCH],
-            prescribed: false,
             touch: Vec::new(),
             apart: Vec::new(),
         }
@@ -546,9 +543,6 @@ impl PendingPairs {
         (b.wix[n], b.wiy[n], b.wiz[n]) = (w_i.x, w_i.y, w_i.z);
         (b.wjx[n], b.wjy[n], b.wjz[n]) = (w_j.x, w_j.y, w_j.z);
         (b.sx[n], b.sy[n], b.sz[n]) = (spring.x, spring.y, spring.z);
-        if p.any_prescribed {
-            self.prescribed |= (p.inv_mass(owner.i) == 0.0) | (p.inv_mass(j) == 0.0);
-        }
         (self.slot[n], self.owner[n], self.partner[n]) = (kl as u32, owner.i as u32, j as u32);
         // Only a sector turns a partner's image (elsewhere it is 0 and nothing reads it), and
         // only phase 1 has a destination.
@@ -641,8 +635,7 @@ impl PendingPairs {
         if self.inp.len == 0 {
             return;
         }
-        // Only a batch with a prescribed particle in some lane needs its work (`extras`).
-        let extras = law.has_spin_resistance() || self.prescribed;
+        let extras = law.has_spin_resistance() || p.any_prescribed;
         batch::evaluate(law, dt, &self.inp, &mut self.out, extras);
         if !CROSS && !extras && frame.sector.is_none() {
             self.scatter_free(blk, audit);
@@ -684,7 +677,6 @@ impl PendingPairs {
     #[inline(always)]
     pub(super) fn clear(&mut self) {
         self.inp.len = 0;
-        self.prescribed = false;
     }
 }
 
