@@ -10,38 +10,12 @@ use common::*;
 use glam::DVec3;
 use shearcell_sim::Simulation;
 use shearcell_sim::neighbor::FAR_BUDGET;
-use shearcell_sim::state::Kind;
-use std::collections::BTreeSet;
 
 fn sim(seed: u64, far_budget: f64, gas_speed: f64, through: bool, prescribed: bool) -> Simulation {
     let (parts, pbc) = gas_with_fast_movers(seed, gas_speed, through, prescribed);
     let mut sim = sim_of(parts, &params(1000.0, 0.002, 0.5, false), 1e-5, DVec3::ZERO, vec![], pbc);
     sim.pairs.far_budget = far_budget;
     sim
-}
-
-/// Touching pairs (slots, i < j, at least one free) by brute force over all pairs, at the
-/// minimum image.
-fn touching_brute_force(sim: &Simulation) -> BTreeSet<(u32, u32)> {
-    let p = &sim.particles;
-    let mut out = BTreeSet::new();
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            if p.kind[i] != Kind::Free && p.kind[j] != Kind::Free {
-                continue; // never in contact
-            }
-            let r = sim.pbc.min_image(p.pos[i] - p.pos[j]);
-            let sum = p.radius[i] + p.radius[j];
-            if r.length_squared() < sum * sum {
-                out.insert((i as u32, j as u32));
-            }
-        }
-    }
-    out
-}
-
-fn touching_listed(sim: &Simulation) -> BTreeSet<(u32, u32)> {
-    (0..sim.pairs.len()).filter(|&k| sim.pairs.touching(k)).map(|k| (sim.pairs.i[k], sim.pairs.j[k])).collect()
 }
 
 #[test]

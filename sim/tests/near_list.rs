@@ -10,7 +10,6 @@ use glam::DVec3;
 use shearcell_sim::Simulation;
 use shearcell_sim::neighbor::FAR_BUDGET;
 use shearcell_sim::state::Kind;
-use std::collections::BTreeSet;
 
 /// The far-mover tests' gas (`common::gas_with_fast_movers`): two particles flying at each other
 /// along an empty corridor and one through the gas, so that the travel per step is set by a
@@ -23,30 +22,6 @@ fn gas(seed: u64, gas_speed: f64, near: bool) -> Simulation {
     sim.pairs.near.enabled = near;
     sim.pairs.near.force_on = near;
     sim
-}
-
-/// Touching pairs (slots, i < j, at least one free) by brute force over all pairs, at the
-/// minimum image.
-fn touching_brute_force(sim: &Simulation) -> BTreeSet<(u32, u32)> {
-    let p = &sim.particles;
-    let mut out = BTreeSet::new();
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            if p.kind[i] != Kind::Free && p.kind[j] != Kind::Free {
-                continue;
-            }
-            let r = sim.pbc.min_image(p.pos[i] - p.pos[j]);
-            let sum = p.radius[i] + p.radius[j];
-            if r.length_squared() < sum * sum {
-                out.insert((i as u32, j as u32));
-            }
-        }
-    }
-    out
-}
-
-fn touching_listed(sim: &Simulation) -> BTreeSet<(u32, u32)> {
-    (0..sim.pairs.len()).filter(|&k| sim.pairs.touching(k)).map(|k| (sim.pairs.i[k], sim.pairs.j[k])).collect()
 }
 
 #[test]

@@ -734,14 +734,9 @@ fn classify<const SEP: u8, const CROSS: bool>(
     touch: &mut Vec<u32>,
     apart: &mut Vec<u32>,
 ) -> (usize, usize) {
-    if touch.len() < slots.len() {
-        touch.resize(slots.len(), 0);
-        apart.resize(slots.len(), 0);
-    }
-    if slots.is_empty() {
+    let Some((touch, apart)) = sort_buffers(touch, apart, slots.len()) else {
         return (0, 0);
-    }
-    let (touch, apart) = (&mut touch[..slots.len()], &mut apart[..slots.len()]);
+    };
     let (mut nt, mut na) = (0, 0);
     let (ii, jj, shift) = (&list.i[slots.clone()], &list.j[slots.clone()], &list.shift[slots.clone()]);
     for (l, ((&i, &j), &sh)) in ii.iter().zip(jj).zip(shift).enumerate() {
@@ -760,6 +755,20 @@ fn classify<const SEP: u8, const CROSS: bool>(
     (nt, na)
 }
 
+/// The touching and apart lists for `n` slots (grown as needed), or None for none.
+#[inline(always)]
+fn sort_buffers<'a>(
+    touch: &'a mut Vec<u32>,
+    apart: &'a mut Vec<u32>,
+    n: usize,
+) -> Option<(&'a mut [u32], &'a mut [u32])> {
+    if touch.len() < n {
+        touch.resize(n, 0);
+        apart.resize(n, 0);
+    }
+    (n > 0).then(|| (&mut touch[..n], &mut apart[..n]))
+}
+
 /// `classify` for the near list's slots `near` (ascending, none a cross slot).
 #[inline(always)]
 fn classify_near<const SEP: u8>(
@@ -771,14 +780,9 @@ fn classify_near<const SEP: u8>(
     touch: &mut Vec<u32>,
     apart: &mut Vec<u32>,
 ) -> (usize, usize) {
-    if touch.len() < near.len() {
-        touch.resize(near.len(), 0);
-        apart.resize(near.len(), 0);
-    }
-    if near.is_empty() {
+    let Some((touch, apart)) = sort_buffers(touch, apart, near.len()) else {
         return (0, 0);
-    }
-    let (touch, apart) = (&mut touch[..near.len()], &mut apart[..near.len()]);
+    };
     let (mut nt, mut na) = (0, 0);
     for &k in near {
         let k = k as usize;

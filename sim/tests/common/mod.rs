@@ -9,6 +9,7 @@ use shearcell_sim::contact::Law;
 use shearcell_sim::rng::Rng;
 use shearcell_sim::state::{Kind, Particles};
 use shearcell_sim::walls::{Motion, Shape, Wall};
+use std::collections::BTreeSet;
 
 pub const RHO: f64 = 2000.0;
 pub const A0: f64 = 1.1e-3;
@@ -199,4 +200,28 @@ pub fn gas_with_fast_movers(seed: u64, gas_speed: f64, through: bool, prescribed
         p.push(id + 2, x, DVec3::new(0.6, -1.1, 0.9), DVec3::ZERO, A0, RHO, fast_kind);
     }
     (p, PeriodicBox::new(DVec3::ZERO, DVec3::splat(l), [true; 3]))
+}
+
+/// Touching pairs (slots, i < j, at least one free) by brute force over all pairs, at the
+/// minimum image.
+pub fn touching_brute_force(sim: &Simulation) -> BTreeSet<(u32, u32)> {
+    let p = &sim.particles;
+    let mut out = BTreeSet::new();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            if p.kind[i] != Kind::Free && p.kind[j] != Kind::Free {
+                continue;
+            }
+            let r = sim.pbc.min_image(p.pos[i] - p.pos[j]);
+            let sum = p.radius[i] + p.radius[j];
+            if r.length_squared() < sum * sum {
+                out.insert((i as u32, j as u32));
+            }
+        }
+    }
+    out
+}
+
+pub fn touching_listed(sim: &Simulation) -> BTreeSet<(u32, u32)> {
+    (0..sim.pairs.len()).filter(|&k| sim.pairs.touching(k)).map(|k| (sim.pairs.i[k], sim.pairs.j[k])).collect()
 }
