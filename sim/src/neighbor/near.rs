@@ -182,7 +182,9 @@ impl PairList {
                 }
             };
             let reach = radius[a] + radius[b] + margin;
-            r.length_squared() < reach * reach
+            // A NaN separation counts as near, as the pair loop's test counts it as touching.
+            let d2 = r.length_squared();
+            d2 < reach * reach || d2.is_nan()
         };
         let holds_springs = |k: usize| {
             spring.get(k).is_some_and(|s| *s != DVec3::ZERO)
