@@ -8,12 +8,15 @@
 #   (from the repository root; defaults 8 rounds, 600 steps after 100 of warm-up, 1 thread each).
 # The parallel efficiency of one binary: pairs.sh SIM SIM 8 1000 1 2 (the ratio is 2-thread
 # over 1-thread speed; 2.0 is perfect scaling).
+# SCENE overrides what is run (default the shared bed): e.g.
+#   SCENE="--from runs/paper-cell/short.mcap" pairs.sh A B 8 600      (the sheared paper cell)
 set -euo pipefail
 a=$1; b=$2; rounds=${3:-8}; steps=${4:-600}; ta=${5:-1}; tb=${6:-$ta}
-scene=studies/peer-bench/box-bench.toml
+scene=${SCENE:---scene studies/peer-bench/box-bench.toml}
 raw=$(mktemp); trap 'rm -f "$raw"' EXIT
 rate() {
-  "$1" bench --scene "$scene" --steps "$steps" --warmup 100 --threads "$2" | awk '/particle-steps per second/ {print $4}'
+  # shellcheck disable=SC2086 # SCENE is an option and its value
+  "$1" bench $scene --steps "$steps" --warmup 100 --threads "$2" | awk '/particle-steps per second/ {print $4}'
 }
 for r in $(seq "$rounds"); do
   if [ $((r % 2)) = 1 ]; then order="A B"; else order="B A"; fi
