@@ -86,6 +86,10 @@ pub struct Simulation {
     /// The far movers of the last drift (scratch, kept to reuse its memory).
     far: Vec<u32>,
     forces_valid: bool,
+    /// The force and torque sums already hold their starting values, gravity and zero (the
+    /// last evaluation was fused with a drift, which set them block by block once its kicks
+    /// had read them, while they were in cache): the next evaluation skips that pass.
+    forces_preset: bool,
     /// Keeps a worker awake between the evaluations of `steps` (`awake`).
     spinner: awake::Spinner,
 }
@@ -187,6 +191,7 @@ impl Simulation {
             spinner: Default::default(),
             far: Vec::new(),
             forces_valid: false,
+            forces_preset: false,
         }
     }
 
@@ -454,8 +459,13 @@ impl Simulation {
             p.pos[i] = sector.rotate(p.pos[i], -k);
             p.vel[i] = sector.rotate(p.vel[i], -k);
             p.omega[i] = sector.rotate(p.omega[i], -k);
-            p.force[i] = sector.rotate(p.force[i], -k);
-            p.torque[i] = sector.rotate(p.torque[i], -k);
+            if self.forces_preset {
+                // Starting values, not a frame's vectors (gravity is along z).
+                (p.force[i], p.torque[i]) = (p.mass[i] * self.gravity, DVec3::ZERO);
+            } else {
+                p.force[i] = sector.rotate(p.force[i], -k);
+                p.torque[i] = sector.rotate(p.torque[i], -k);
+            }
             for s in &mut self.wall_springs[i * stride..(i + 1) * stride] {
                 *s = sector.rotate(*s, -k);
             }
@@ -519,6 +529,7 @@ impl Simulation {
         let (radius, mass, inv_mass, inv_inertia, kind) = (&*radius, &*mass, &*inv_mass, &*inv_inertia, &*kind);
         let any_prescribed = inv_mass.contains(&0.0);
         let limit2 = self.pairs.displacement_reference().1;
+        let preset = std::mem::take(&mut self.forces_preset);
         let PairList { row, i: ii, j: jj, image, shift, spring, spin, flags, results, ranges, ref_pos, near, .. } =
             &mut self.pairs;
         let near = near.usable();
@@ -594,9 +605,8 @@ impl Simulation {
                     region.wait_all_done().range(r);
                 let started = Instant::now();
                 let (s, e) = (bounds[r], bounds[r + 1]);
-                for (l, (f, t)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-                    *f = mass[s + l] * gravity;
-                    *t = DVec3::ZERO;
+                if !preset {
+                    start_sums(force, torque, &mass[s..e], gravity);
                 }
                 for &(b, c) in &ranges.cross_in[ranges.in_bounds[r]..ranges.in_bounds[r + 1]] {
                     let x = &cross[c as usize];
@@ -689,6 +699,9 @@ impl Simulation {
                         };
                         let (xs, vs, ws) = (&mut pos[l0..l1], &mut vel[l0..l1], &mut omega[l0..l1]);
                         drifts.push(d.block(b0, xs, vs, ws, props));
+                        // The block's sums are read no more in this evaluation: the next one's
+                        // starting values, while they are in cache.
+                        start_sums(&mut blk.force[l0..l1], &mut blk.torque[l0..l1], &mass[b0..b1], gravity);
                     }
                     audits.push([audit.dissipated + audit.dropped, audit.work]);
                 }
@@ -705,6 +718,7 @@ impl Simulation {
         }
         self.forces_valid = true;
         let fused = drift.is_some();
+        self.forces_preset = fused;
         // Every listed pair's flags now say whether it holds springs (`neighbor::NearList`).
         self.pairs.near.flags_current = true;
         // Each range's time, for the next build's split (`neighbor::Ranges::split`).
@@ -844,6 +858,15 @@ impl Simulation {
 
 /// Splits `v` into the consecutive pieces `bounds[b]..bounds[b + 1]` (all empty when `v` is,
 /// for arrays that a law does not use).
+/// The starting values of force and torque sums: gravity, m g [N], and zero.
+#[inline]
+fn start_sums(force: &mut [DVec3], torque: &mut [DVec3], mass: &[f64], gravity: DVec3) {
+    for ((f, t), &m) in force.iter_mut().zip(torque.iter_mut()).zip(mass) {
+        *f = m * gravity;
+        *t = DVec3::ZERO;
+    }
+}
+
 fn split_rows<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(bounds.len().saturating_sub(1));
     for w in bounds.windows(2) {
