@@ -856,8 +856,6 @@ impl Simulation {
     }
 }
 
-/// Splits `v` into the consecutive pieces `bounds[b]..bounds[b + 1]` (all empty when `v` is,
-/// for arrays that a law does not use).
 /// The starting values of force and torque sums: gravity, m g [N], and zero.
 #[inline]
 fn start_sums(force: &mut [DVec3], torque: &mut [DVec3], mass: &[f64], gravity: DVec3) {
@@ -867,6 +865,8 @@ fn start_sums(force: &mut [DVec3], torque: &mut [DVec3], mass: &[f64], gravity: 
     }
 }
 
+/// Splits `v` into the consecutive pieces `bounds[b]..bounds[b + 1]` (all empty when `v` is,
+/// for arrays that a law does not use).
 fn split_rows<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(bounds.len().saturating_sub(1));
     for w in bounds.windows(2) {
