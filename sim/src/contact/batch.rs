@@ -1,5 +1,6 @@
 //! The contact law over a batch of touching particle pairs, in struct-of-arrays lanes, so that
-//! the compiler turns it into vector code (and, where the CPU has AVX2, 4-wide vector code).
+//! the compiler turns it into vector code (and, where the CPU has AVX2, 4-wide vector code, two
+//! registers per group of `W` = 8 lanes).
 //!
 //! Each lane computes exactly what `pair_geometry`, `contact_velocity` and
 //! `Law::evaluate_with_energy` compute for one contact, with the same operations in the same
@@ -148,7 +149,7 @@ pub fn evaluate(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut, geometry:
     evaluate_lanes(law, dt, inp, out, geometry);
 }
 
-/// `evaluate_lanes` compiled for AVX2: one 256-bit instruction per `F4` operation (and twice
+/// `evaluate_lanes` compiled for AVX2: two 256-bit instructions per `Lanes` operation (and twice
 /// the registers of SSE2, so few spills). No FMA: products and sums stay separately rounded.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
@@ -167,24 +168,34 @@ pub fn evaluate_lanes(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut, geo
     }
 }
 
-/// Four f64 lanes; every operation is element-wise, written so that the compiler emits one
-/// vector instruction for it (two on SSE2).
+/// Lanes of one group: 8, two AVX2 registers per value. A group's law is one long chain of
+/// dependent operations (square roots and divisions among them), which the out-of-order
+/// window overlaps with the next group's only in part; with two registers per operation the
+/// program order itself interleaves two chains (the likely reason for the gain below; these
+/// VMs have no hardware counters to confirm it). Measured on the AMD EPYC (Zen 2) VM, 8
+/// alternated pairs on the bed: 4 lanes → 8 lanes 1.040 on 1 thread; 8 → 16 lanes 0.897 (the
+/// values no longer fit the 16 registers). Every operation is element-wise, so the bits do not
+/// depend on `W`.
+const W: usize = 8;
+
+/// W f64 lanes; every operation is element-wise, written so that the compiler emits vector
+/// instructions for it.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(32))]
-struct F4([f64; 4]);
+struct Lanes([f64; W]);
 
-/// Four lane conditions, as all-ones or all-zeros bit masks (the form vector compares produce).
+/// W lane conditions, as all-ones or all-zeros bit masks (the form vector compares produce).
 #[derive(Debug, Clone, Copy)]
-struct M4([u64; 4]);
+struct Mask([u64; W]);
 
 macro_rules! lanewise {
     ($trait:ident, $method:ident, $op:tt) => {
-        impl std::ops::$trait for F4 {
-            type Output = F4;
+        impl std::ops::$trait for Lanes {
+            type Output = Lanes;
             #[inline(always)]
-            fn $method(self, o: F4) -> F4 {
+            fn $method(self, o: Lanes) -> Lanes {
                 let (a, b) = (self.0, o.0);
-                F4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+                Lanes(std::array::from_fn(|k| a[k] $op b[k]))
             }
         }
     };
@@ -194,97 +205,93 @@ lanewise!(Sub, sub, -);
 lanewise!(Mul, mul, *);
 lanewise!(Div, div, /);
 
-impl std::ops::Neg for F4 {
-    type Output = F4;
+impl std::ops::Neg for Lanes {
+    type Output = Lanes;
     #[inline(always)]
-    fn neg(self) -> F4 {
+    fn neg(self) -> Lanes {
         let a = self.0;
-        F4([-a[0], -a[1], -a[2], -a[3]])
+        Lanes(std::array::from_fn(|k| -a[k]))
     }
 }
 
-impl F4 {
+impl Lanes {
     #[inline(always)]
-    fn splat(x: f64) -> F4 {
-        F4([x; 4])
+    fn splat(x: f64) -> Lanes {
+        Lanes([x; W])
     }
     #[inline(always)]
-    fn load(v: &[f64; BATCH], c: usize) -> F4 {
-        F4([v[c], v[c + 1], v[c + 2], v[c + 3]])
+    fn load(v: &[f64; BATCH], c: usize) -> Lanes {
+        Lanes(v[c..c + W].try_into().expect("W lanes"))
     }
     #[inline(always)]
     fn store(self, v: &mut [f64; BATCH], c: usize) {
-        v[c..c + 4].copy_from_slice(&self.0);
+        v[c..c + W].copy_from_slice(&self.0);
     }
     #[inline(always)]
-    fn sqrt(self) -> F4 {
+    fn sqrt(self) -> Lanes {
         let a = self.0;
-        F4([a[0].sqrt(), a[1].sqrt(), a[2].sqrt(), a[3].sqrt()])
+        Lanes(std::array::from_fn(|k| a[k].sqrt()))
     }
     /// `f64::max(self, 0.0)` per lane.
     #[inline(always)]
-    fn max0(self) -> F4 {
+    fn max0(self) -> Lanes {
         let a = self.0;
-        F4([a[0].max(0.0), a[1].max(0.0), a[2].max(0.0), a[3].max(0.0)])
+        Lanes(std::array::from_fn(|k| a[k].max(0.0)))
     }
     #[inline(always)]
-    fn gt(self, o: F4) -> M4 {
+    fn gt(self, o: Lanes) -> Mask {
         let (a, b) = (self.0, o.0);
-        let m = |c: bool| (c as u64).wrapping_neg();
-        M4([m(a[0] > b[0]), m(a[1] > b[1]), m(a[2] > b[2]), m(a[3] > b[3])])
+        Mask(std::array::from_fn(|k| ((a[k] > b[k]) as u64).wrapping_neg()))
     }
     #[inline(always)]
-    fn ne0(self) -> M4 {
+    fn ne0(self) -> Mask {
         let a = self.0;
-        let m = |c: bool| (c as u64).wrapping_neg();
-        M4([m(a[0] != 0.0), m(a[1] != 0.0), m(a[2] != 0.0), m(a[3] != 0.0)])
+        Mask(std::array::from_fn(|k| ((a[k] != 0.0) as u64).wrapping_neg()))
     }
 }
 
-impl M4 {
+impl Mask {
     #[inline(always)]
-    fn and(self, o: M4) -> M4 {
+    fn and(self, o: Mask) -> Mask {
         let (a, b) = (self.0, o.0);
-        M4([a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]])
+        Mask(std::array::from_fn(|k| a[k] & b[k]))
     }
     /// `a` where the condition holds, else `b` (bitwise, so the bits pass unchanged).
     #[inline(always)]
-    fn select(self, a: F4, b: F4) -> F4 {
+    fn select(self, a: Lanes, b: Lanes) -> Lanes {
         let (m, a, b) = (self.0, a.0, b.0);
-        let pick = |k: usize| f64::from_bits((a[k].to_bits() & m[k]) | (b[k].to_bits() & !m[k]));
-        F4([pick(0), pick(1), pick(2), pick(3)])
+        Lanes(std::array::from_fn(|k| f64::from_bits((a[k].to_bits() & m[k]) | (b[k].to_bits() & !m[k]))))
     }
     /// True when the condition holds in some lane.
     #[inline(always)]
     fn any(self) -> bool {
-        let m = self.0;
-        (m[0] | m[1] | m[2] | m[3]) != 0
+        self.0.iter().fold(0, |a, &m| a | m) != 0
     }
     /// The conditions as booleans.
     #[inline(always)]
-    fn bools(self) -> [bool; 4] {
+    fn bools(self) -> [bool; W] {
         let m = self.0;
-        [m[0] != 0, m[1] != 0, m[2] != 0, m[3] != 0]
+        std::array::from_fn(|k| m[k] != 0)
     }
 }
 
 #[inline(always)]
 fn lanes<const FRICTION: bool, const GEOMETRY: bool>(law: &Law, dt: f64, inp: &BatchIn, out: &mut BatchOut) {
-    let (kn, gamma_n) = (F4::splat(law.normal.kn), F4::splat(law.normal.gamma_n));
+    let (kn, gamma_n) = (Lanes::splat(law.normal.kn), Lanes::splat(law.normal.gamma_n));
     let (kt, gamma_t, mu) =
-        (F4::splat(law.tangential.kt), F4::splat(law.tangential.gamma_t), F4::splat(law.tangential.mu));
-    let (dt, half, zero) = (F4::splat(dt), F4::splat(0.5), F4::splat(0.0));
+        (Lanes::splat(law.tangential.kt), Lanes::splat(law.tangential.gamma_t), Lanes::splat(law.tangential.mu));
+    let (dt, half, zero) = (Lanes::splat(dt), Lanes::splat(0.5), Lanes::splat(0.0));
     let n_lanes = inp.len.min(BATCH);
     // Lanes past `len` compute on stale inputs; their outputs are never read.
-    for c in (0..n_lanes).step_by(4) {
-        let ld = |v: &[f64; BATCH]| F4::load(v, c);
+    for c in (0..n_lanes).step_by(W) {
+        let ld = |v: &[f64; BATCH]| Lanes::load(v, c);
         // pair_geometry
         let (ai, aj) = (ld(&inp.ai), ld(&inp.aj));
         let sum = ai + aj;
         let (sepx, sepy, sepz) = (ld(&inp.rx), ld(&inp.ry), ld(&inp.rz));
         let d = ((sepx * sepx) + (sepy * sepy) + (sepz * sepz)).sqrt();
         let overlap = sum - d;
-        let inv_d = F4::splat(1.0) / d;
+        let inv_d = Lanes::splat(1.0) / d;
         let (nx, ny, nz) = (sepx * inv_d, sepy * inv_d, sepz * inv_d);
         let lever_i = ai - half * overlap;
         let lever_j = aj - half * overlap;
@@ -320,7 +327,7 @@ fn lanes<const FRICTION: bool, const GEOMETRY: bool>(law: &Law, dt: f64, inp: &B
             for v in [&mut out.sx, &mut out.sy, &mut out.sz] {
                 zero.store(v, c);
             }
-            out.sliding[c..c + 4].copy_from_slice(&[false; 4]);
+            out.sliding[c..c + W].copy_from_slice(&[false; W]);
             normal_loss.store(&mut out.dissipated, c);
             continue;
         }
@@ -344,7 +351,7 @@ fn lanes<const FRICTION: bool, const GEOMETRY: bool>(law: &Law, dt: f64, inp: &B
         let t2 = (tx * tx) + (ty * ty) + (tz * tz);
         let sliding = t2.gt(limit * limit);
         // The cut costs a square root and four divisions per lane, the most of the law's time
-        // (they share one divider): only groups with a sliding lane compute it, the others
+        // (they share one divider): only groups (of `W` lanes) with a sliding lane compute it, the others
         // take the trial force and spring (the same bits as selecting them lane by lane).
         let ((ftx, fty, ftz), (nsx, nsy, nsz)) = if sliding.any() {
             let cut = limit / t2.sqrt();
@@ -370,7 +377,7 @@ fn lanes<const FRICTION: bool, const GEOMETRY: bool>(law: &Law, dt: f64, inp: &B
         nsx.store(&mut out.sx, c);
         nsy.store(&mut out.sy, c);
         nsz.store(&mut out.sz, c);
-        out.sliding[c..c + 4].copy_from_slice(&sliding.bools());
+        out.sliding[c..c + W].copy_from_slice(&sliding.bools());
         let new2 = (nsx * nsx) + (nsy * nsy) + (nsz * nsz);
         let stored = half * kt * (new2 - len2);
         let ft_vt = (ftx * vtx) + (fty * vty) + (ftz * vtz);
@@ -408,9 +415,10 @@ mod tests {
 
     /// Random touching contacts: overlaps up to 5 % of the radii, velocities up to 0.5 m/s or
     /// 0.1 mm/s, spins up to 500 or 0.1 1/s, springs zero (fresh contacts), small (sticking) or large (sliding).
-    /// Lanes with `fast(l)` false mostly stick: a batch of them has whole groups of four lanes
-    /// without a sliding one, which skip the Coulomb cut.
-    fn random_batch(rng: &mut Rng, fast: impl Fn(usize) -> bool) -> (BatchIn, Vec<Case>) {
+    /// Lanes with `fast(l)` false mostly stick; with `quiet`, they also carry no large spring
+    /// and stick: a batch of them has whole groups of `W` lanes without a sliding one, which
+    /// skip the Coulomb cut.
+    fn random_batch(rng: &mut Rng, fast: impl Fn(usize) -> bool, quiet: bool) -> (BatchIn, Vec<Case>) {
         let mut b = BatchIn { len: BATCH - 3, ..Default::default() };
         let mut cases = Vec::new();
         for l in 0..b.len {
@@ -422,8 +430,8 @@ mod tests {
             let (vi, vj, wi, wj) = (v3(rng, v), v3(rng, v), v3(rng, w), v3(rng, w));
             let spring = match l % 3 {
                 0 => DVec3::ZERO,
-                1 => v3(rng, 1e-6),
-                _ => v3(rng, 1e-3),
+                2 if !quiet || fast(l) => v3(rng, 1e-3),
+                _ => v3(rng, 1e-6),
             };
             b.rx[l] = r.x;
             b.ry[l] = r.y;
@@ -447,11 +455,12 @@ mod tests {
         let dt = 8e-6;
         let (mut sliding, mut quiet_groups) = (0, 0);
         for round in 0..20 {
-            // Fast and slow lanes alternate, or (every fourth batch) the first half is all slow.
+            // Fast and slow lanes alternate, or (every fourth batch) the first half is all slow
+            // and quiet.
             let (inp, cases) = if round % 4 == 3 {
-                random_batch(&mut rng, |l| l >= BATCH / 2 && l % 2 == 0)
+                random_batch(&mut rng, |l| l >= BATCH / 2 && l % 2 == 0, true)
             } else {
-                random_batch(&mut rng, |l| l % 2 == 0)
+                random_batch(&mut rng, |l| l % 2 == 0, false)
             };
             let mut out = BatchOut::default();
             if dispatched {
@@ -494,13 +503,13 @@ mod tests {
                 assert_eq!(out.sliding[l], c.sliding, "lane {l}");
                 sliding += c.sliding as usize;
             }
-            quiet_groups += out.sliding[..inp.len].chunks(4).filter(|g| g.iter().all(|s| !s)).count();
+            quiet_groups += out.sliding[..inp.len].chunks(W).filter(|g| g.iter().all(|s| !s)).count();
         }
         if law.has_friction() {
             assert!(sliding > 120 && sliding < 1100, "both regimes covered: {sliding} sliding of 1220");
         }
         if law.tangential.mu >= 0.5 {
-            assert!(quiet_groups >= 10, "groups of four without a sliding lane: {quiet_groups}");
+            assert!(quiet_groups >= 10, "groups of W lanes without a sliding lane: {quiet_groups}");
         }
     }
 
@@ -515,7 +524,7 @@ mod tests {
 
     #[test]
     fn dispatched_batch_law_is_bit_identical_to_the_scalar_law() {
-        // On a CPU with AVX2 this runs the 4-wide code.
+        // On a CPU with AVX2 this runs the AVX2 code.
         for (mu, no_attraction) in [(0.5, false), (1.0, true), (0.0, true)] {
             for geometry in [true, false] {
                 assert_matches_scalar_law(&law(mu, no_attraction), true, geometry);
