@@ -4,11 +4,12 @@
 #     contacts per particle, with 2 and 4 times the working set): ns per contact of each;
 #  2. two copies of the 1-thread bench side by side against one alone (do the two cores slow
 #     each other?).
-# Usage: studies/peer-bench/working-set.sh SIM [STEPS]   (from the repository root; STEPS
+# Usage: studies/peer-bench/working-set.sh SIM [STEPS]   (from inside the repository; STEPS
 # default 300, after 100 of warm-up; about 2 min)
 set -euo pipefail
 sim=$(realpath "$1"); steps=${2:-300}
 root=$(git rev-parse --show-toplevel)
+cd "$root"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 python3 - "$root" "$work" <<'PY'
 import csv, sys
