@@ -127,7 +127,11 @@ fn main() {
             out.sliding.iter().filter(|&&s| s).count()
         })
         .sum();
-    println!("{} batches of {BATCH} contacts, {:.1} % sliding; the same bits from every build", batches.len(), 100.0 * sliding as f64 / (batches.len() * BATCH) as f64);
+    println!(
+        "{} batches of {BATCH} contacts, {:.1} % sliding; the same bits from every build",
+        batches.len(),
+        100.0 * sliding as f64 / (batches.len() * BATCH) as f64
+    );
     let rounds = 320;
     for (name, f) in &builds {
         let mut ns = Vec::new();
