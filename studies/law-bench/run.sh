@@ -5,4 +5,4 @@
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 lscpu | grep -E "^(Model name|CPU family|Model|L1d cache|L2 cache|L3 cache):" | tr -s ' ' | paste -sd ';'
-CARGO_TARGET_DIR="$root/target/law-bench" cargo run --quiet --release --manifest-path "$root/studies/law-bench/Cargo.toml"
+CARGO_TARGET_DIR="$root/target/law-bench" cargo run --quiet --release --locked --manifest-path "$root/studies/law-bench/Cargo.toml"

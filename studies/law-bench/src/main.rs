@@ -110,7 +110,21 @@ fn main() {
         for b in &batches {
             let mut out = BatchOut::default();
             f(&law, dt, b, &mut out);
-            outs.push([out.fx, out.fy, out.fz, out.tix, out.tjz, out.sx, out.sy, out.sz, out.dissipated]);
+            outs.push([
+                out.fx,
+                out.fy,
+                out.fz,
+                out.tix,
+                out.tiy,
+                out.tiz,
+                out.tjx,
+                out.tjy,
+                out.tjz,
+                out.sx,
+                out.sy,
+                out.sz,
+                out.dissipated,
+            ]);
         }
         let bits: Vec<u64> = outs.iter().flatten().flatten().map(|x| x.to_bits()).collect();
         if reference.is_empty() {
