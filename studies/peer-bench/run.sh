@@ -50,13 +50,9 @@ for (code, cores), v in order:
     per_round = f"{statistics.median(rs):.2f} ({min(rs):.2f}–{max(rs):.2f})" if rs else "–"
     print(f"| {code} | {cores} | {len(v)} | {m:.3e} | {m / ours[cores]:.2f} | {per_round} |")
 # "AMD EPYC" alone names several machines these sessions ran on: family, model and caches too.
-info = {}
-for l in open('/proc/cpuinfo'):
-    k, _, v = l.partition(':')
-    info.setdefault(k.strip(), v.strip())
-lscpu = subprocess.run(['lscpu'], capture_output=True, text=True).stdout.splitlines()
-caches = [l.split(':', 1)[1].strip() for l in lscpu if l.split(':')[0] in ('L1d cache', 'L2 cache', 'L3 cache')]
-cpu = f"{info.get('model name', '?')} (family {info.get('cpu family', '?')}, model {info.get('model', '?')}; L1d, L2, L3: {', '.join(caches)}; {len([l for l in open('/proc/cpuinfo') if l.startswith('processor')])} CPUs)"
+cpu_info = dict(l.split(':', 1) for l in subprocess.run(['lscpu'], capture_output=True, text=True).stdout.splitlines() if ':' in l)
+field = lambda k: cpu_info.get(k, '?').strip()
+cpu = f"{field('Model name')} (family {field('CPU family')}, model {field('Model')}; L1d, L2, L3: {field('L1d cache')}, {field('L2 cache')}, {field('L3 cache')}; {field('CPU(s)')} CPUs)"
 rev = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()
 print(f"\nCommands: `studies/peer-bench/run.sh {steps} {reps}`; shearcell `sim bench --scene studies/peer-bench/box-bench.toml --steps {steps} --threads N` (git {rev}); LAMMPS and LIGGGHTS through `../shared/peers/*/run-bench.sh {steps} 1 2`.")
 print(f"Machine: {cpu}; the same runs differ by 20 % between a quiet and a busy machine, so only the ratios of one run of this script count.")

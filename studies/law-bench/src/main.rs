@@ -2,7 +2,7 @@
 //! (overlaps up to 0.2 % of the radii, about 6 % of the lanes fast and sliding), compiled for
 //! the baseline (SSE2), for AVX2 (what `batch::evaluate` runs on such a CPU) and, where the CPU
 //! has it, for AVX-512 F+DQ; checks that the three give the same bits, and prints ns per
-//! contact (the minimum and median of 9 passes of 20480 contacts × 64 batches each).
+//! contact (the minimum and median of 9 passes, each 320 rounds over the 64 batches).
 #![allow(unsafe_code)]
 
 use shearcell_sim::config::ContactParams;
