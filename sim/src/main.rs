@@ -131,6 +131,12 @@ enum Command {
         /// from the same positions; reported as the median ms per build).
         #[arg(long, value_name = "N", default_value_t = 0)]
         builds: usize,
+        /// Step the timed steps in stretches of N, and before each wait for a line on standard
+        /// input; after it, print `stretch K SECONDS` (its wall time) on standard output. For
+        /// studies/peer-bench/lockstep.py, which steps two binaries in turn, stretch by
+        /// stretch, so that a machine whose speed drifts slows both alike.
+        #[arg(long, value_name = "N")]
+        lockstep: Option<u64>,
     },
     /// Continue a killed, stopped or finished run from the last checkpoint of its log into a
     /// new log that names it as parent; the trajectory is bit-identical to an uninterrupted run.
@@ -194,8 +200,19 @@ fn real_main() -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Some(Command::Bench { scene, preset, from, steps, warmup, threads, unfused, no_near_list, builds }) => {
-            let timing = BenchTiming { steps, warmup, threads, unfused, no_near_list, extra_builds: builds };
+        Some(Command::Bench {
+            scene,
+            preset,
+            from,
+            steps,
+            warmup,
+            threads,
+            unfused,
+            no_near_list,
+            builds,
+            lockstep,
+        }) => {
+            let timing = BenchTiming { steps, warmup, threads, unfused, no_near_list, extra_builds: builds, lockstep };
             bench(scene.as_ref(), preset.as_deref(), from.as_ref(), timing)
         }
         Some(Command::Resume { log, out, force, quiet, threads }) => run_scene(RunArgs {
@@ -343,6 +360,7 @@ struct BenchTiming {
     unfused: bool,
     no_near_list: bool,
     extra_builds: usize,
+    lockstep: Option<u64>,
 }
 
 fn bench(
@@ -351,7 +369,7 @@ fn bench(
     from: Option<&PathBuf>,
     timing: BenchTiming,
 ) -> anyhow::Result<ExitCode> {
-    let BenchTiming { steps, warmup, threads, unfused, no_near_list, extra_builds } = timing;
+    let BenchTiming { steps, warmup, threads, unfused, no_near_list, extra_builds, lockstep } = timing;
     if let Some(t) = threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
     }
@@ -376,7 +394,11 @@ fn bench(
     sim.ensure_forces();
     // Stretches of steps between looks at the state, as the run loop's (at most 200 steps
     // between its checks); contacts are counted at the end of each.
-    const STRETCH: u64 = 100;
+    let stretch_steps = match lockstep {
+        Some(0) => bail!("sim bench --lockstep: the steps per stretch must be at least 1"),
+        Some(n) => n,
+        None => 100,
+    };
     let advance = |sim: &mut shearcell_sim::Simulation, n: u64| {
         if unfused {
             (0..n).for_each(|_| sim.step());
@@ -391,9 +413,24 @@ fn bench(
     let near0 = sim.pairs.near.clone();
     let (mut contacts, mut samples, mut done) = (0u64, 0u64, 0u64);
     let started = std::time::Instant::now();
+    let mut stdin = std::io::stdin().lines();
     while done < steps {
-        let n = STRETCH.min(steps - done);
+        let n = stretch_steps.min(steps - done);
+        if lockstep.is_some() {
+            // The driver's turn signal; a closed input ends the timed steps here.
+            match stdin.next() {
+                Some(Ok(_)) => {}
+                _ => bail!("sim bench --lockstep: standard input closed after {done} timed steps"),
+            }
+        }
+        let stretch = std::time::Instant::now();
         advance(&mut sim, n);
+        if lockstep.is_some() {
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            writeln!(out, "stretch {} {:.6e}", done / stretch_steps, stretch.elapsed().as_secs_f64())?;
+            out.flush()?;
+        }
         done += n;
         contacts += sim.contact_count() as u64;
         samples += 1;
@@ -409,12 +446,16 @@ fn bench(
     println!("threads                    {}", rayon::current_num_threads());
     println!(
         "steps                      {steps} timed after {warmup} warm-up ({})",
-        if unfused { "one at a time" } else { "in stretches of 100, first half kick and drift fused" }
+        if unfused {
+            "one at a time".to_string()
+        } else {
+            format!("in stretches of {stretch_steps}, first half kick and drift fused")
+        }
     );
     println!("wall time of the steps [s] {stepping:.3}  (loop incl. contact counting {wall:.3})");
     println!("particle-steps per second  {:.4e}", n * steps as f64 / stepping);
     println!(
-        "contacts per step          {:.1} ({:.2} per particle; sampled every 100 steps)",
+        "contacts per step          {:.1} ({:.2} per particle; sampled every {stretch_steps} steps)",
         contacts as f64 / steps as f64,
         contacts as f64 / steps as f64 / n
     );

@@ -178,6 +178,48 @@ fn bench_reports_rates_memory_and_time_split() {
     }
 }
 
+/// `sim bench --lockstep N`: one stretch of N steps per line read, its time printed after it,
+/// the same final state as a bench without it; closed input and N = 0 are refused.
+#[test]
+fn bench_lockstep_steps_a_stretch_per_line_with_the_same_bits() {
+    use std::io::Write;
+    let args = ["bench", "--preset", "box-demo", "--steps", "30", "--warmup", "5", "--threads", "1"];
+    let digest = |t: &str| t.lines().find(|l| l.starts_with("state digest")).map(str::to_string);
+    let plain = text(&sim(&args));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(args)
+        .args(["--lockstep", "10"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("run sim");
+    child.stdin.take().unwrap().write_all(b"go\ngo\ngo\n").unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    let stretches: Vec<&str> = t.lines().filter(|l| l.starts_with("stretch ")).collect();
+    assert_eq!(stretches.len(), 3, "{t}");
+    for (k, line) in stretches.iter().enumerate() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        assert_eq!(f[1], k.to_string(), "{t}");
+        assert!(f[2].parse::<f64>().is_ok_and(|s| s > 0.0), "{t}");
+    }
+    assert!(digest(&t).is_some() && digest(&t) == digest(&plain), "{t}\n{plain}");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(args)
+        .args(["--lockstep", "10"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run sim");
+    child.stdin.take().unwrap().write_all(b"go\n").unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(!o.status.success() && text(&o).contains("standard input closed after 10 timed steps"), "{}", text(&o));
+    let t = text(&sim(&[&args[..], &["--lockstep", "0"]].concat()));
+    assert!(t.contains("at least 1"), "{t}");
+}
+
 /// Bad logs given to `sim resume`: a corrupted one is refused naming the file and byte offset;
 /// a truncated one resumes from its last complete checkpoint.
 #[test]

@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""Lockstep A/B timing of two `sim` binaries on the same scene.
+
+Both binaries run `sim bench --lockstep` side by side as two processes, but only one steps at
+a time: the driver lets A run one stretch of 100 steps, then B the same stretch (the order
+swapped every stretch, A B B A ...), and pairs their wall times stretch by stretch. Both
+trajectories are the same bits when the two builds are (check the digests it prints), so
+stretch k is the same work for both, list rebuilds included; a machine whose speed drifts
+over seconds or minutes (the VMs this project runs on: ±15-30 % between runs a minute apart)
+then slows both alike, which alternating whole runs (pairs.sh) cannot promise.
+
+Usage (from the repository root):
+  studies/peer-bench/lockstep.py SIM_A SIM_B [STRETCHES] [THREADS_A] [THREADS_B]
+    STRETCHES: timed stretches per binary (default 400), after 100 warm-up steps;
+    STEPS (environment): steps per stretch (default 10).
+  SCENE overrides what is run (default the shared bed), as for pairs.sh, e.g.
+    SCENE="--from runs/pc/short.mcap" studies/peer-bench/lockstep.py A B 30
+
+For 1-thread comparisons pin both to one CPU (`taskset -c 1 studies/peer-bench/lockstep.py
+...`): the two vCPUs of these VMs need not run at the same speed, and an unpinned process may
+stay on one of them. On the Zen 5 VM of session 16, one binary against itself (300 stretches of
+10 steps, pinned, ≈ 45 s) gave 0.996 and 1.008, quartiles ≈ ±5 %, where alternated whole runs
+(pairs.sh, 12 rounds, ≈ 4 min) spread 0.74-1.19 per round.
+
+Prints the median ratio of B's speed over A's (time A / time B per stretch), its quartiles,
+the count of stretches where B was faster, and each binary's digest line.
+"""
+
+import os
+import shlex
+import statistics
+import subprocess
+import sys
+
+
+def start(sim, stretches, steps, threads, scene):
+    cmd = [sim, "bench", *scene, "--steps", str(steps * stretches), "--warmup", "100",
+           "--threads", str(threads), "--lockstep", str(steps)]
+    return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+
+
+def stretch(proc):
+    proc.stdin.write("go\n")
+    proc.stdin.flush()
+    line = proc.stdout.readline().split()
+    if len(line) != 3 or line[0] != "stretch":
+        sys.exit(f"lockstep.py: unexpected output from {proc.args[0]}: {' '.join(line)!r}")
+    return float(line[2])
+
+
+def main():
+    if len(sys.argv) < 3:
+        sys.exit(__doc__)
+    a, b = sys.argv[1], sys.argv[2]
+    stretches = int(sys.argv[3]) if len(sys.argv) > 3 else 400
+    steps = int(os.environ.get("STEPS", "10"))
+    ta = int(sys.argv[4]) if len(sys.argv) > 4 else 1
+    tb = int(sys.argv[5]) if len(sys.argv) > 5 else ta
+    scene = shlex.split(os.environ.get("SCENE", "--scene studies/peer-bench/box-bench.toml"))
+    pa, pb = start(a, stretches, steps, ta, scene), start(b, stretches, steps, tb, scene)
+    times_a, times_b = [], []
+    for k in range(stretches):
+        order = [(pa, times_a), (pb, times_b)] if k % 2 == 0 else [(pb, times_b), (pa, times_a)]
+        for proc, times in order:
+            times.append(stretch(proc))
+    tails = {}
+    for name, proc in (("A", pa), ("B", pb)):
+        proc.stdin.close()
+        tails[name] = proc.stdout.read()
+        if proc.wait() != 0:
+            sys.exit(f"lockstep.py: {proc.args[0]} failed")
+    ratios = sorted(x / y for x, y in zip(times_a, times_b))
+    q = statistics.quantiles(ratios, n=4)
+    faster = sum(r > 1.0 for r in ratios)
+    print(f"B/A speed per stretch: median {statistics.median(ratios):.4f}, quartiles {q[0]:.4f} {q[2]:.4f}, "
+          f"range {ratios[0]:.3f}-{ratios[-1]:.3f}; B faster in {faster} of {len(ratios)} stretches")
+    print(f"median stretch [s]: A {statistics.median(times_a):.4f}, B {statistics.median(times_b):.4f}")
+    for name in ("A", "B"):
+        digest = [line for line in tails[name].splitlines() if line.startswith("state digest")]
+        print(f"{name}: {digest[0] if digest else 'no digest line'}")
+
+
+if __name__ == "__main__":
+    main()
