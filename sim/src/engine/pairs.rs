@@ -273,8 +273,7 @@ pub(super) struct PendingPairs {
     pub(super) dest: [u32; BATCH],
     /// Work of a prescribed partner per lane [J] (`extras`).
     work: [f64; BATCH],
-    /// A block's local pair slots (relative to the range), touching and not (`classify`).
-    pub(super) touch: Vec<u32>,
+    /// A stretch's local pair slots (relative to the range) that do not touch (`queue_tested`).
     pub(super) apart: Vec<u32>,
 }
 
@@ -289,7 +288,6 @@ impl Default for PendingPairs {
             image: [0; BATCH],
             dest: [0; BATCH],
             work: [0.0; BATCH],
-            touch: Vec::new(),
             apart: Vec::new(),
         }
     }
@@ -357,10 +355,15 @@ fn partner_motion(frame: &PairFrame, p: &StateView<'_>, j: usize, image: i8) -> 
 
 impl PendingPairs {
     /// Phase 2 for the owners `owners` of a range: their local pairs, and their cross pairs
-    /// (results from phase 1) at their place in the owners' sums. Three passes: every local
-    /// slot tested for contact without a branch on the outcome (`classify`); the touching
-    /// ones through the batched law, in slot order; the others' springs dropped.
+    /// (results from phase 1) at their place in the owners' sums. Each local slot is tested
+    /// for contact and queued in one pass without a branch on the outcome (`queue_tested`):
+    /// the touching ones go through the batched law in slot order, the others' springs are
+    /// dropped after each stretch. The common case, no cross owner and no near list, is one
+    /// stretch here; the others are `block_stretches`, out of line: with all four loops in
+    /// one function the bed's loop lost registers to them (50.06 M against 49.08 M
+    /// instructions per bed step).
     #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
     pub(super) fn block<const SEP: u8>(
         &mut self,
         law: &Law,
@@ -375,48 +378,67 @@ impl PendingPairs {
         audit: &mut BlockAudit,
     ) {
         let (p, list) = (&p.aligned(), &list.aligned());
-        let (mut touch, mut apart) = (std::mem::take(&mut self.touch), std::mem::take(&mut self.apart));
-        let slots = list.row[owners.start] as usize..list.row[owners.end] as usize;
+        let mut apart = std::mem::take(&mut self.apart);
         // The owners with cross pairs, where their sums take the cross results (a block
-        // without any has only local slots).
+        // without any has only local slots). A cross owner's cross slots end its row (from
+        // `cross_start`); the near list holds none.
         let co = &ranges.cross_owners;
         let c0 = co.partition_point(|&a| (a as usize) < owners.start);
         let c1 = co.partition_point(|&a| (a as usize) < owners.end);
-        let (nt, na) = match list.near {
-            // The near slots hold no cross slot.
-            Some((near, first)) => {
-                let near = &near[first[owners.start] as usize..first[owners.end] as usize];
-                classify_near::<SEP>(frame, p, list, near, blk.first_pair, &mut touch, &mut apart)
+        let near = list.near.map(|(near, first)| &near[first[owners.start] as usize..first[owners.end] as usize]);
+        if c0 == c1 && near.is_none() {
+            // No cross owner, no near list (the common case on one thread): one stretch.
+            let slots = list.row[owners.start] as usize..list.row[owners.end] as usize;
+            let na = self.queue_tested::<SEP, _>(law, frame, p, dt, list, slots, blk, audit, &mut apart);
+            self.flush::<false>(law, frame, p, dt, blk, audit);
+            for &k in &apart[..na] {
+                open_pair(law, k as usize, blk, &mut audit.dropped);
             }
-            None if c0 < c1 => classify::<SEP, true>(
-                frame,
-                p,
-                list,
-                &ranges.cross_start,
-                slots,
-                blk.first_pair,
-                &mut touch,
-                &mut apart,
-            ),
-            None => classify::<SEP, false>(
-                frame,
-                p,
-                list,
-                &ranges.cross_start,
-                slots,
-                blk.first_pair,
-                &mut touch,
-                &mut apart,
-            ),
-        };
-        let (touch_s, apart_s) = (&touch[..nt], &apart[..na]);
-        let (mut t, mut u) = (0, 0);
+            self.apart = apart;
+            return;
+        }
+        self.block_stretches::<SEP>(law, frame, p, dt, (owners, near), list, ranges, cross, blk, audit, &mut apart);
+        self.apart = apart;
+    }
+
+    /// `block` with cross owners or near slots: a stretch up to each cross owner's cross
+    /// slots, then its cross results; then the rest (apart from `block`'s one stretch, so
+    /// that its loop has the registers to itself).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn block_stretches<const SEP: u8>(
+        &mut self,
+        law: &Law,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        dt: f64,
+        (owners, near): (std::ops::Range<usize>, Option<&[u32]>),
+        list: &ListView<'_>,
+        ranges: &Ranges,
+        cross: &[CrossResult],
+        blk: &mut BlockPairs<'_>,
+        audit: &mut BlockAudit,
+        apart: &mut Vec<u32>,
+    ) {
+        let co = &ranges.cross_owners;
+        let c0 = co.partition_point(|&a| (a as usize) < owners.start);
+        let c1 = co.partition_point(|&a| (a as usize) < owners.end);
+        let (mut slot, mut at) = (list.row[owners.start] as usize, 0);
         for &x in &co[c0..c1] {
             let x = x as usize;
-            let end = (list.row[x + 1] as usize - blk.first_pair) as u32;
-            let stop = t + touch_s[t..].partition_point(|&k| k < end);
-            self.queue_slots::<SEP>(law, frame, p, dt, list, &touch_s[t..stop], blk, audit);
-            t = stop;
+            let na = match near {
+                Some(near) => {
+                    let stop = at + near[at..].partition_point(|&k| (k as usize) < list.row[x + 1] as usize);
+                    let na = self.queue_tested::<SEP, _>(law, frame, p, dt, list, &near[at..stop], blk, audit, apart);
+                    at = stop;
+                    na
+                }
+                None => {
+                    let local = slot..ranges.cross_start[x] as usize;
+                    slot = list.row[x + 1] as usize;
+                    self.queue_tested::<SEP, _>(law, frame, p, dt, list, local, blk, audit, apart)
+                }
+            };
             self.flush::<false>(law, frame, p, dt, blk, audit);
             let (cs, ce) = (ranges.cross_start[x] as usize, list.row[x + 1] as usize);
             let first_ord = ranges.cross_ord[x] as usize;
@@ -427,55 +449,81 @@ impl PendingPairs {
                 audit.dissipated += c.dissipated;
                 audit.work += c.work;
             }
-            let stop = u + apart_s[u..].partition_point(|&k| k < end);
-            for &k in &apart_s[u..stop] {
+            for &k in &apart[..na] {
                 open_pair(law, k as usize, blk, &mut audit.dropped);
             }
-            u = stop;
             for c in xs.iter().filter(|c| !c.touching) {
                 audit.dropped += c.dropped;
             }
         }
-        self.queue_slots::<SEP>(law, frame, p, dt, list, &touch_s[t..], blk, audit);
+        let na = match near {
+            Some(near) => self.queue_tested::<SEP, _>(law, frame, p, dt, list, &near[at..], blk, audit, apart),
+            None => {
+                let rest = slot..list.row[owners.end] as usize;
+                self.queue_tested::<SEP, _>(law, frame, p, dt, list, rest, blk, audit, apart)
+            }
+        };
         self.flush::<false>(law, frame, p, dt, blk, audit);
-        for &k in &apart_s[u..] {
+        for &k in &apart[..na] {
             open_pair(law, k as usize, blk, &mut audit.dropped);
         }
-        (self.touch, self.apart) = (touch, apart);
     }
 
-    /// Queues the touching local pair slots `slots` (relative to the range), flushing the queue
-    /// when it fills. The inner loop takes at most as many as the queue has room for, so that
-    /// it holds no call (a call clobbers every vector register).
+    /// Tests the local pair slots `slots` (ascending, none a cross slot) for contact and
+    /// queues the touching ones, in one pass: each slot's lane is written and the lane count
+    /// advanced by the test's outcome, so that no branch depends on it (a branch predictor
+    /// cannot guess it in a dense packing); the queue is flushed when full. The slots that do
+    /// not touch go, relative to the range (`first_pair`), to `apart`, ascending; returns how
+    /// many. A slot is apart where d² ≥ (a_i + a_j)², as `push_if_touching` tests it (a NaN
+    /// separation counts as touching there too).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn queue_slots<const SEP: u8>(
+    fn queue_tested<const SEP: u8, S: Slots>(
         &mut self,
         law: &Law,
         frame: &PairFrame,
         p: &StateView<'_>,
         dt: f64,
         list: &ListView<'_>,
-        slots: &[u32],
+        slots: S,
         blk: &mut BlockPairs<'_>,
         audit: &mut BlockAudit,
-    ) {
-        let mut s = 0;
-        while s < slots.len() {
-            let stop = slots.len().min(s + (BATCH - self.inp.len));
-            for &kl in &slots[s..stop] {
-                let k = kl as usize + blk.first_pair;
+        apart: &mut Vec<u32>,
+    ) -> usize {
+        let len = slots.count();
+        if apart.len() < len {
+            apart.resize(len, 0);
+        }
+        if len == 0 {
+            return 0;
+        }
+        let apart = &mut apart[..len];
+        let (mut na, mut q) = (0, 0);
+        while q < len {
+            // The inner loop holds no call (a call clobbers every vector register): it stops
+            // when the queue is full, for the flush.
+            let mut n = self.inp.len;
+            while q < len && n < BATCH {
+                let k = slots.at(q);
                 let (i, j) = (list.i[k] as usize, list.j[k] as usize);
                 let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
                 let owner = Owner::of(p, i);
                 let r = separation::<SEP>(frame, owner.x, partner_position::<SEP>(frame, p, j, image), list.shift[k]);
-                self.queue::<SEP, false>(frame, p, &owner, (j, image), r, kl as usize, 0, blk);
+                let sum = owner.a + p.radius(j);
+                let is_apart = r.length_squared() >= sum * sum;
+                let kl = k - blk.first_pair;
+                self.queue_at::<SEP, false>(n, frame, p, &owner, (j, image), r, kl, 0, blk);
+                apart[na.min(len - 1)] = kl as u32;
+                n += !is_apart as usize;
+                na += is_apart as usize;
+                q += 1;
             }
-            s = stop;
-            if self.inp.len == BATCH {
+            self.inp.len = n;
+            if n == BATCH {
                 self.flush::<false>(law, frame, p, dt, blk, audit);
             }
         }
+        na
     }
 
     /// Tests pair slot `k` = (owner i, j, image) for contact, with a branch on the outcome
@@ -526,6 +574,25 @@ impl PendingPairs {
         dest: u32,
         blk: &BlockPairs<'_>,
     ) {
+        self.queue_at::<SEP, CROSS>(self.inp.len, frame, p, owner, (j, image), r, kl, dest, blk);
+        self.inp.len += 1;
+    }
+
+    /// `queue` into lane `n` (the caller counts the lanes).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn queue_at<const SEP: u8, const CROSS: bool>(
+        &mut self,
+        n: usize,
+        frame: &PairFrame,
+        p: &StateView<'_>,
+        owner: &Owner,
+        (j, image): (usize, i8),
+        r: DVec3,
+        kl: usize,
+        dest: u32,
+        blk: &BlockPairs<'_>,
+    ) {
         let (a_i, a_j) = (owner.a, p.radius(j));
         let (v_j, w_j) = if SEP == SEP_GENERAL || SEP == SEP_SECTOR {
             partner_motion(frame, p, j, image)
@@ -535,7 +602,7 @@ impl PendingPairs {
         let (v_i, w_i) = (owner.v, owner.w);
         let spring = blk.springs.get(kl).copied().unwrap_or(DVec3::ZERO);
         let dv = v_i - v_j;
-        let (n, b) = (self.inp.len, &mut self.inp);
+        let b = &mut self.inp;
         assert!(n < BATCH, "the queue is flushed when full");
         (b.rx[n], b.ry[n], b.rz[n]) = (r.x, r.y, r.z);
         (b.ai[n], b.aj[n]) = (a_i, a_j);
@@ -552,7 +619,6 @@ impl PendingPairs {
         if CROSS {
             self.dest[n] = dest;
         }
-        b.len += 1;
     }
 
     /// Lane `l` of the evaluated queue: stores its spring, flags and (where kept) force in its
@@ -718,102 +784,33 @@ fn open_pair(law: &Law, kl: usize, blk: &mut BlockPairs<'_>, dropped: &mut f64) 
     *dropped += dissipated;
 }
 
-/// Sorts the local pair slots `slots` (cross slots, those from `cross_start` of their owner on,
-/// go to neither) into touching ones, `touch[..nt]`, and the others, `apart[..na]`, as slots
-/// relative to the range (`first_pair`), ascending; returns (nt, na). No branch depends on
-/// the contact test, whose outcome a branch predictor cannot guess in a dense packing.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn classify<const SEP: u8, const CROSS: bool>(
-    frame: &PairFrame,
-    p: &StateView<'_>,
-    list: &ListView<'_>,
-    cross_start: &[u32],
-    slots: std::ops::Range<usize>,
-    first_pair: usize,
-    touch: &mut Vec<u32>,
-    apart: &mut Vec<u32>,
-) -> (usize, usize) {
-    let Some((touch, apart)) = sort_buffers(touch, apart, slots.len()) else {
-        return (0, 0);
-    };
-    let (mut nt, mut na) = (0, 0);
-    let (ii, jj, shift) = (&list.i[slots.clone()], &list.j[slots.clone()], &list.shift[slots.clone()]);
-    for (l, ((&i, &j), &sh)) in ii.iter().zip(jj).zip(shift).enumerate() {
-        let k = slots.start + l;
-        let i = i as usize;
-        let local = !CROSS || k < cross_start[i] as usize;
-        // A cross slot's partner lies in another range: the owner stands in for it.
-        let j = if local { j as usize } else { i };
-        let touching = !is_apart::<SEP>(frame, p, list, k, (i, j), sh);
-        let kl = (k - first_pair) as u32;
-        touch[nt.min(slots.len() - 1)] = kl;
-        apart[na.min(slots.len() - 1)] = kl;
-        nt += (touching & local) as usize;
-        na += (!touching & local) as usize;
-    }
-    (nt, na)
+/// The pair slots `queue_tested` walks: a stretch of the list, or of the near list's slots.
+trait Slots {
+    fn count(&self) -> usize;
+    /// The `q`-th slot (`q < count()`).
+    fn at(&self, q: usize) -> usize;
 }
 
-/// The touching and apart lists for `n` slots (grown as needed), or None for none.
-#[inline(always)]
-fn sort_buffers<'a>(
-    touch: &'a mut Vec<u32>,
-    apart: &'a mut Vec<u32>,
-    n: usize,
-) -> Option<(&'a mut [u32], &'a mut [u32])> {
-    if touch.len() < n {
-        touch.resize(n, 0);
-        apart.resize(n, 0);
+impl Slots for std::ops::Range<usize> {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.len()
     }
-    (n > 0).then(|| (&mut touch[..n], &mut apart[..n]))
+    #[inline(always)]
+    fn at(&self, q: usize) -> usize {
+        self.start + q
+    }
 }
 
-/// `classify` for the near list's slots `near` (ascending, none a cross slot).
-#[inline(always)]
-fn classify_near<const SEP: u8>(
-    frame: &PairFrame,
-    p: &StateView<'_>,
-    list: &ListView<'_>,
-    near: &[u32],
-    first_pair: usize,
-    touch: &mut Vec<u32>,
-    apart: &mut Vec<u32>,
-) -> (usize, usize) {
-    let Some((touch, apart)) = sort_buffers(touch, apart, near.len()) else {
-        return (0, 0);
-    };
-    let (mut nt, mut na) = (0, 0);
-    for &k in near {
-        let k = k as usize;
-        let (i, j) = (list.i[k] as usize, list.j[k] as usize);
-        let touching = !is_apart::<SEP>(frame, p, list, k, (i, j), list.shift[k]);
-        let kl = (k - first_pair) as u32;
-        touch[nt.min(near.len() - 1)] = kl;
-        apart[na.min(near.len() - 1)] = kl;
-        nt += touching as usize;
-        na += !touching as usize;
+impl Slots for &[u32] {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.len()
     }
-    (nt, na)
-}
-
-/// The contact test of pair slot `k` of owner i and partner j (`shift`: its `shift_code`):
-/// true where the pair does not touch, as `push_if_touching` tests it (a NaN separation
-/// counts as touching there too).
-#[inline(always)]
-fn is_apart<const SEP: u8>(
-    frame: &PairFrame,
-    p: &StateView<'_>,
-    list: &ListView<'_>,
-    k: usize,
-    (i, j): (usize, usize),
-    shift: u8,
-) -> bool {
-    let image = if SEP == SEP_GENERAL || SEP == SEP_SECTOR { list.image[k] } else { 0 };
-    let r = separation::<SEP>(frame, p.pos(i), partner_position::<SEP>(frame, p, j, image), shift);
-    let d2 = r.length_squared();
-    let sum = p.radius(i) + p.radius(j);
-    d2 >= sum * sum
+    #[inline(always)]
+    fn at(&self, q: usize) -> usize {
+        self[q] as usize
+    }
 }
 
 /// Work done on a touching pair by a prescribed partner over the step [J]: the force on i, `f`,
