@@ -1,0 +1,140 @@
+#!/usr/bin/env python3
+"""The peer benchmark in lockstep: shearcell against LAMMPS, stretch by stretch.
+
+`run.sh` alternates whole runs of each code (about 10 s each), and on this project's VMs the
+machine's speed drifts by 20-30 % between runs a minute apart, so its ratios move by up to 0.2
+from one run of the script to the next. Here both codes run at once as two processes, but only
+one steps at a time: shearcell (`sim bench --lockstep STEPS`) steps one stretch, then LAMMPS
+the same number of steps (its input fed on standard input, one `run STEPS pre no post no` per
+stretch, timed by its own "Loop time"), the order swapped every stretch (A B B A ...), and the
+ratio of their rates is taken stretch by stretch. A drift slower than a stretch (≈ 0.3 s) then
+slows both alike. Between its stretches LAMMPS's ranks are stopped (SIGSTOP): an MPI rank
+waiting for the next command polls, and took a core from shearcell's 2-thread stretches.
+
+Both start from the shared bed with the same law, dt and skin as run.sh (`box-bench.toml`;
+LAMMPS from ../shared/peers/lammps/in.bench.classic or in.bench, its last `run` replaced by
+the stretches), after 200 untimed steps each.
+
+Usage (from the repository root; LAMMPS's `lmp` and `mpirun` on the PATH):
+  studies/peer-bench/lockstep-peers.py [STRETCHES] [STEPS]     (defaults 40 and 50: 2000 steps)
+  STYLES=classic,granular CORES="1 2" (environment; the defaults) choose the runs.
+Prints, per style and core count, the median per-stretch ratio LAMMPS / shearcell, its
+quartiles and range, and both codes' median rates.
+"""
+
+import os
+import signal
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+PEERS = ROOT.parent / "shared" / "peers" / "lammps"
+N_PARTICLES = 38148
+INPUTS = {"classic": ("in.bench.classic", "gran/hooke/history"), "granular": ("in.bench", "pair granular (paper law)")}
+
+
+class Shearcell:
+    def __init__(self, sim, cores, stretches, steps):
+        cmd = [sim, "bench", "--scene", "studies/peer-bench/box-bench.toml", "--steps", str(stretches * steps),
+               "--warmup", "200", "--threads", str(cores), "--lockstep", str(steps)]
+        self.p = subprocess.Popen(cmd, cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+
+    def stretch(self):
+        self.p.stdin.write("go\n")
+        self.p.stdin.flush()
+        line = self.p.stdout.readline().split()
+        if len(line) != 3 or line[0] != "stretch":
+            sys.exit(f"lockstep-peers.py: unexpected output from sim: {' '.join(line)!r}")
+        return float(line[2])
+
+    def close(self):
+        self.p.stdin.close()
+        self.p.stdout.read()
+        if self.p.wait() != 0:
+            sys.exit("lockstep-peers.py: sim failed")
+
+
+class Lammps:
+    def __init__(self, style, cores, workdir):
+        script, _ = INPUTS[style]
+        head = [line for line in (PEERS / script).read_text().splitlines() if not line.startswith("run")]
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(cores),
+               "stdbuf", "-oL", "lmp", "-log", "none", "-var", "steps", "0"]
+        self.p = subprocess.Popen(cmd, cwd=workdir, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                  stderr=subprocess.DEVNULL, text=True, bufsize=1)
+        for line in head:
+            self.p.stdin.write(line + "\n")
+        self.command("run 200")
+        for pid in self.ranks():
+            os.kill(pid, signal.SIGSTOP)
+
+    def command(self, text):
+        self.p.stdin.write(text + "\n")
+        self.p.stdin.flush()
+        while True:
+            line = self.p.stdout.readline()
+            if not line:
+                sys.exit("lockstep-peers.py: LAMMPS ended early")
+            if line.startswith("Loop time of"):
+                return float(line.split()[3])
+
+    def ranks(self):
+        out = subprocess.run(["pgrep", "-P", str(self.p.pid)], capture_output=True, text=True).stdout
+        return [int(x) for x in out.split()]
+
+    def stretch(self, steps):
+        # Between its stretches the ranks are stopped: an MPI rank waiting for the next
+        # command polls, and would take a core from shearcell's stretch.
+        for pid in self.ranks():
+            os.kill(pid, signal.SIGCONT)
+        t = self.command(f"run {steps} pre no post no")
+        for pid in self.ranks():
+            os.kill(pid, signal.SIGSTOP)
+        return t
+
+    def close(self):
+        for pid in self.ranks():
+            os.kill(pid, signal.SIGCONT)
+        self.p.stdin.close()
+        self.p.wait()
+
+
+def main():
+    stretches = int(sys.argv[1]) if len(sys.argv) > 1 else 40
+    steps = int(sys.argv[2]) if len(sys.argv) > 2 else 50
+    styles = os.environ.get("STYLES", "classic,granular").split(",")
+    cores_list = [int(c) for c in os.environ.get("CORES", "1 2").split()]
+    sim = str(ROOT / "target" / "release" / "sim")
+    subprocess.run(["cargo", "build", "--release", "--bin", "sim"], cwd=ROOT, check=True)
+    work = ROOT / "target" / "lockstep-peers"
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "settled.data").write_bytes((PEERS / "settled.data").read_bytes())
+    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    print(f"# lockstep-peers.py {stretches} {steps} (git {rev}): {stretches} stretches of {steps} steps per code")
+    print("| LAMMPS style | cores | median ratio LAMMPS / shearcell | quartiles | range | shearcell ahead | median rates [particle-steps/s] |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for style in styles:
+        for cores in cores_list:
+            ours, peer = Shearcell(sim, cores, stretches, steps), Lammps(style, cores, work)
+            t_ours, t_peer = [], []
+            for k in range(stretches):
+                if k % 2 == 0:
+                    t_ours.append(ours.stretch())
+                    t_peer.append(peer.stretch(steps))
+                else:
+                    t_peer.append(peer.stretch(steps))
+                    t_ours.append(ours.stretch())
+            ours.close()
+            peer.close()
+            ratios = sorted(a / b for a, b in zip(t_ours, t_peer))
+            q = statistics.quantiles(ratios, n=4)
+            rate = lambda ts: N_PARTICLES * steps / statistics.median(ts)
+            print(f"| {INPUTS[style][1]} | {cores} | {statistics.median(ratios):.3f} | {q[0]:.3f}-{q[2]:.3f} "
+                  f"| {ratios[0]:.3f}-{ratios[-1]:.3f} | {1 / statistics.median(ratios):.2f}x "
+                  f"| {rate(t_ours):.3e} / {rate(t_peer):.3e} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
