@@ -186,15 +186,20 @@ fn bench_lockstep_steps_a_stretch_per_line_with_the_same_bits() {
     let args = ["bench", "--preset", "box-demo", "--steps", "30", "--warmup", "5", "--threads", "1"];
     let digest = |t: &str| t.lines().find(|l| l.starts_with("state digest")).map(str::to_string);
     let plain = text(&sim(&args));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sim"))
-        .args(args)
-        .args(["--lockstep", "10"])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("run sim");
-    child.stdin.take().unwrap().write_all(b"go\ngo\ngo\n").unwrap();
-    let o = child.wait_with_output().unwrap();
+    // `sim bench --lockstep 10` given `lines` on its standard input.
+    let lockstep = |lines: &[u8]| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_sim"))
+            .args(args)
+            .args(["--lockstep", "10"])
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("run sim");
+        child.stdin.take().unwrap().write_all(lines).unwrap();
+        child.wait_with_output().unwrap()
+    };
+    let o = lockstep(b"go\ngo\ngo\n");
     assert!(o.status.success(), "{}", text(&o));
     let t = text(&o);
     let stretches: Vec<&str> = t.lines().filter(|l| l.starts_with("stretch ")).collect();
@@ -205,16 +210,7 @@ fn bench_lockstep_steps_a_stretch_per_line_with_the_same_bits() {
         assert!(f[2].parse::<f64>().is_ok_and(|s| s > 0.0), "{t}");
     }
     assert!(digest(&t).is_some() && digest(&t) == digest(&plain), "{t}\n{plain}");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sim"))
-        .args(args)
-        .args(["--lockstep", "10"])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("run sim");
-    child.stdin.take().unwrap().write_all(b"go\n").unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = lockstep(b"go\n");
     assert!(!o.status.success() && text(&o).contains("standard input closed after 10 timed steps"), "{}", text(&o));
     let t = text(&sim(&[&args[..], &["--lockstep", "0"]].concat()));
     assert!(t.contains("at least 1"), "{t}");

@@ -510,12 +510,13 @@ impl PendingPairs {
                 let owner = Owner::of(p, i);
                 let r = separation::<SEP>(frame, owner.x, partner_position::<SEP>(frame, p, j, image), list.shift[k]);
                 let sum = owner.a + p.radius(j);
-                let is_apart = r.length_squared() >= sum * sum;
+                // Not "d² < (a_i + a_j)²": a NaN separation counts as touching.
+                let touching = !r.length_squared().ge(&(sum * sum));
                 let kl = k - blk.first_pair;
                 self.queue_at::<SEP, false>(n, frame, p, &owner, (j, image), r, kl, 0, blk);
                 apart[na.min(len - 1)] = kl as u32;
-                n += !is_apart as usize;
-                na += is_apart as usize;
+                n += touching as usize;
+                na += !touching as usize;
                 q += 1;
             }
             self.inp.len = n;
