@@ -3,7 +3,7 @@
 # studies/peer-bench/instructions.sh counts shearcell's: the count of a run with STEPS+10 timed
 # steps minus that of one with 10, over STEPS (default 100); reading the bed and the 200 warm-up
 # steps of ../shared/peers/lammps/in.bench* cancel. Also prints the pair style's share. Compare
-# with instructions.sh's figure for `sim` (51.17 M per step at bb04372): the two codes' counts
+# with instructions.sh's figure for `sim` (51.17 M per step at bb04372, 49.10 M at c9f1b2c): the two codes' counts
 # and speeds together give their instructions per cycle. ~5 min per input under valgrind.
 # Usage: studies/peer-bench/lammps-instructions.sh [classic|granular] (default classic:
 #   gran/hooke/history; granular: pair granular with the paper's law). Needs apt-get install -y lammps.
