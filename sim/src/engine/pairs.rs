@@ -397,13 +397,15 @@ impl PendingPairs {
             self.apart = apart;
             return;
         }
-        self.block_stretches::<SEP>(law, frame, p, dt, (owners, near), list, ranges, cross, blk, audit, &mut apart);
+        let stretches = (list.row[owners.start] as usize..list.row[owners.end] as usize, &co[c0..c1], near);
+        self.block_stretches::<SEP>(law, frame, p, dt, stretches, list, ranges, cross, blk, audit, &mut apart);
         self.apart = apart;
     }
 
-    /// `block` with cross owners or near slots: a stretch up to each cross owner's cross
-    /// slots, then its cross results; then the rest (apart from `block`'s one stretch, so
-    /// that its loop has the registers to itself).
+    /// `block` with cross owners or near slots (`slots`: the block's, `cross_owners`: its
+    /// owners with cross pairs, `near`: its near slots): a stretch up to each cross owner's
+    /// cross slots, then its cross results; then the rest (apart from `block`'s one stretch,
+    /// so that its loop has the registers to itself).
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     fn block_stretches<const SEP: u8>(
@@ -412,7 +414,7 @@ impl PendingPairs {
         frame: &PairFrame,
         p: &StateView<'_>,
         dt: f64,
-        (owners, near): (std::ops::Range<usize>, Option<&[u32]>),
+        (slots, cross_owners, near): (std::ops::Range<usize>, &[u32], Option<&[u32]>),
         list: &ListView<'_>,
         ranges: &Ranges,
         cross: &[CrossResult],
@@ -420,11 +422,8 @@ impl PendingPairs {
         audit: &mut BlockAudit,
         apart: &mut Vec<u32>,
     ) {
-        let co = &ranges.cross_owners;
-        let c0 = co.partition_point(|&a| (a as usize) < owners.start);
-        let c1 = co.partition_point(|&a| (a as usize) < owners.end);
-        let (mut slot, mut at) = (list.row[owners.start] as usize, 0);
-        for &x in &co[c0..c1] {
+        let (mut slot, mut at) = (slots.start, 0);
+        for &x in cross_owners {
             let x = x as usize;
             let na = match near {
                 Some(near) => {
@@ -458,10 +457,7 @@ impl PendingPairs {
         }
         let na = match near {
             Some(near) => self.queue_tested::<SEP, _>(law, frame, p, dt, list, &near[at..], blk, audit, apart),
-            None => {
-                let rest = slot..list.row[owners.end] as usize;
-                self.queue_tested::<SEP, _>(law, frame, p, dt, list, rest, blk, audit, apart)
-            }
+            None => self.queue_tested::<SEP, _>(law, frame, p, dt, list, slot..slots.end, blk, audit, apart),
         };
         self.flush::<false>(law, frame, p, dt, blk, audit);
         for &k in &apart[..na] {
@@ -556,30 +552,14 @@ impl PendingPairs {
             open_pair(law, kl, blk, dropped);
             return None;
         }
-        self.queue::<SEP, true>(frame, p, owner, (j, image), r, kl, dest, blk);
+        self.queue_at::<SEP, true>(self.inp.len, frame, p, owner, (j, image), r, kl, dest, blk);
+        self.inp.len += 1;
         Some(self.inp.len)
     }
 
-    /// Queues the touching pair in range slot `kl` of `owner` and partner `j` (at `image`), whose
-    /// resolved separation is `r`; with `CROSS` (phase 1), `dest` is its cross ordinal.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn queue<const SEP: u8, const CROSS: bool>(
-        &mut self,
-        frame: &PairFrame,
-        p: &StateView<'_>,
-        owner: &Owner,
-        (j, image): (usize, i8),
-        r: DVec3,
-        kl: usize,
-        dest: u32,
-        blk: &BlockPairs<'_>,
-    ) {
-        self.queue_at::<SEP, CROSS>(self.inp.len, frame, p, owner, (j, image), r, kl, dest, blk);
-        self.inp.len += 1;
-    }
-
-    /// `queue` into lane `n` (the caller counts the lanes).
+    /// Writes the pair in range slot `kl` of `owner` and partner `j` (at `image`), whose
+    /// resolved separation is `r`, into lane `n` of the queue (the caller counts the lanes);
+    /// with `CROSS` (phase 1), `dest` is its cross ordinal.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn queue_at<const SEP: u8, const CROSS: bool>(
