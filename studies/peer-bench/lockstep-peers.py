@@ -29,6 +29,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import lockstep  # noqa: E402  (studies/peer-bench/lockstep.py: starting and stepping `sim`)
+
 ROOT = Path(__file__).resolve().parents[2]
 PEERS = ROOT.parent / "shared" / "peers" / "lammps"
 N_PARTICLES = 38148
@@ -36,18 +39,14 @@ INPUTS = {"classic": ("in.bench.classic", "gran/hooke/history"), "granular": ("i
 
 
 class Shearcell:
+    """`sim bench --lockstep` on the bed (lockstep.py's `start` and `stretch`)."""
+
     def __init__(self, sim, cores, stretches, steps):
-        cmd = [sim, "bench", "--scene", "studies/peer-bench/box-bench.toml", "--steps", str(stretches * steps),
-               "--warmup", "200", "--threads", str(cores), "--lockstep", str(steps)]
-        self.p = subprocess.Popen(cmd, cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        scene = ["--scene", "studies/peer-bench/box-bench.toml"]
+        self.p = lockstep.start(sim, stretches, steps, cores, scene, warmup=200, cwd=ROOT)
 
     def stretch(self):
-        self.p.stdin.write("go\n")
-        self.p.stdin.flush()
-        line = self.p.stdout.readline().split()
-        if len(line) != 3 or line[0] != "stretch":
-            sys.exit(f"lockstep-peers.py: unexpected output from sim: {' '.join(line)!r}")
-        return float(line[2])
+        return lockstep.stretch(self.p)
 
     def close(self):
         self.p.stdin.close()

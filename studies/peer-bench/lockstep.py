@@ -33,18 +33,20 @@ import subprocess
 import sys
 
 
-def start(sim, stretches, steps, threads, scene):
-    cmd = [sim, "bench", *scene, "--steps", str(steps * stretches), "--warmup", "100",
+def start(sim, stretches, steps, threads, scene, warmup=100, cwd=None):
+    """`sim bench --lockstep STEPS` of STRETCHES stretches, waiting for its first turn."""
+    cmd = [sim, "bench", *scene, "--steps", str(steps * stretches), "--warmup", str(warmup),
            "--threads", str(threads), "--lockstep", str(steps)]
-    return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+    return subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
 
 
 def stretch(proc):
+    """Lets `proc` (from `start`) step one stretch; returns its wall time [s]."""
     proc.stdin.write("go\n")
     proc.stdin.flush()
     line = proc.stdout.readline().split()
     if len(line) != 3 or line[0] != "stretch":
-        sys.exit(f"lockstep.py: unexpected output from {proc.args[0]}: {' '.join(line)!r}")
+        sys.exit(f"lockstep: unexpected output from {proc.args[0]}: {' '.join(line)!r}")
     return float(line[2])
 
 

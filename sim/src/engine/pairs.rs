@@ -386,9 +386,9 @@ impl PendingPairs {
         let c0 = co.partition_point(|&a| (a as usize) < owners.start);
         let c1 = co.partition_point(|&a| (a as usize) < owners.end);
         let near = list.near.map(|(near, first)| &near[first[owners.start] as usize..first[owners.end] as usize]);
+        let slots = list.row[owners.start] as usize..list.row[owners.end] as usize;
         if c0 == c1 && near.is_none() {
             // No cross owner, no near list (the common case on one thread): one stretch.
-            let slots = list.row[owners.start] as usize..list.row[owners.end] as usize;
             let na = self.queue_tested::<SEP, _>(law, frame, p, dt, list, slots, blk, audit, &mut apart);
             self.flush::<false>(law, frame, p, dt, blk, audit);
             for &k in &apart[..na] {
@@ -397,7 +397,7 @@ impl PendingPairs {
             self.apart = apart;
             return;
         }
-        let stretches = (list.row[owners.start] as usize..list.row[owners.end] as usize, &co[c0..c1], near);
+        let stretches = (slots, &co[c0..c1], near);
         self.block_stretches::<SEP>(law, frame, p, dt, stretches, list, ranges, cross, blk, audit, &mut apart);
         self.apart = apart;
     }
