@@ -23,7 +23,9 @@ stay on one of them. On the Zen 5 VM of session 16, one binary against itself (3
 (pairs.sh, 12 rounds, ≈ 4 min) spread 0.74-1.19 per round.
 
 Prints the median ratio of B's speed over A's (time A / time B per stretch), its quartiles,
-the count of stretches where B was faster, and each binary's digest line.
+the count of stretches where B was faster, the ratio of the total times (which, unlike the
+median, weighs the stretches with a list build: use it where A and B build at different
+rates), and each binary's digest line.
 """
 
 import os
@@ -77,6 +79,9 @@ def main():
     print(f"B/A speed per stretch: median {statistics.median(ratios):.4f}, quartiles {q[0]:.4f} {q[2]:.4f}, "
           f"range {ratios[0]:.3f}-{ratios[-1]:.3f}; B faster in {faster} of {len(ratios)} stretches")
     print(f"median stretch [s]: A {statistics.median(times_a):.4f}, B {statistics.median(times_b):.4f}")
+    # The median ignores the rare stretches with a list build: where the two runs build at
+    # different rates (another skin, another list), only the totals compare their whole cost.
+    print(f"B/A speed over all stretches (total time A / total time B): {sum(times_a) / sum(times_b):.4f}")
     for name in ("A", "B"):
         digest = [line for line in tails[name].splitlines() if line.startswith("state digest")]
         print(f"{name}: {digest[0] if digest else 'no digest line'}")
