@@ -20,12 +20,14 @@ Usage (from the repository root; `lmp`, `liggghts` (for its rows) and `mpirun` o
   studies/peer-bench/lockstep-peers.py [STRETCHES] [STEPS]     (defaults 40 and 50: 2000 steps)
   STYLES=classic,granular,liggghts CORES="1 2" (environment; the defaults) choose the runs
   (classic: LAMMPS gran/hooke/history; granular: LAMMPS pair granular with the paper's law;
-  liggghts: LIGGGHTS hooke/stiffness with absolute damping, the paper's law).
+  liggghts: LIGGGHTS hooke/stiffness with absolute damping, the paper's law). By default a peer
+  whose program is not on the PATH is left out with a note; one named in STYLES is an error.
 Prints, per peer and core count, the median per-stretch ratio peer / shearcell, its quartiles
 and range, and both codes' median rates.
 """
 
 import os
+import shutil
 import signal
 import statistics
 import subprocess
@@ -114,10 +116,22 @@ class Peer:
 def main():
     stretches = int(sys.argv[1]) if len(sys.argv) > 1 else 40
     steps = int(sys.argv[2]) if len(sys.argv) > 2 else 50
+    chosen = "STYLES" in os.environ
     styles = os.environ.get("STYLES", "classic,granular,liggghts").split(",")
     for style in styles:
         if style not in INPUTS:
             sys.exit(f"lockstep-peers.py: STYLES: unknown style {style!r} (known: {', '.join(INPUTS)})")
+    for program in ("mpirun", "stdbuf"):
+        if shutil.which(program) is None:
+            sys.exit(f"lockstep-peers.py: {program} not found (apt-get install -y lammps brings mpirun)")
+    missing = [s for s in styles if shutil.which(INPUTS[s][0]) is None]
+    if missing and chosen:
+        sys.exit(f"lockstep-peers.py: {', '.join(INPUTS[s][0] for s in missing)} not found for STYLES={','.join(missing)} "
+                 "(apt-get install -y lammps liggghts)")
+    for s in missing:
+        print(f"lockstep-peers.py: {INPUTS[s][0]} not found, {INPUTS[s][2]} left out (apt-get install -y lammps liggghts)",
+              file=sys.stderr)
+    styles = [s for s in styles if s not in missing]
     cores_list = [int(c) for c in os.environ.get("CORES", "1 2").split()]
     sim = str(ROOT / "target" / "release" / "sim")
     subprocess.run(["cargo", "build", "--release", "--bin", "sim"], cwd=ROOT, check=True)
