@@ -422,6 +422,9 @@ impl PendingPairs {
         audit: &mut BlockAudit,
         apart: &mut Vec<u32>,
     ) {
+        // Cut again here, where the cuts are seen (through `block`'s references the compiler
+        // knows no two lengths equal, and tested each array of a particle and a slot apart).
+        let (p, list) = (&p.aligned(), &list.aligned());
         let (mut slot, mut at) = (slots.start, 0);
         for &x in cross_owners {
             let x = x as usize;
