@@ -22,6 +22,11 @@ stay on one of them. On the Zen 5 VM of session 16, one binary against itself (3
 10 steps, pinned, ≈ 45 s) gave 0.996 and 1.008, quartiles ≈ ±5 %, where alternated whole runs
 (pairs.sh, 12 rounds, ≈ 4 min) spread 0.74-1.19 per round.
 
+BOTH=1 (environment) runs the comparison twice, the second time with B started first, and
+prints the geometric mean of the two ways as well. In session 17 one binary against a build
+of the same code gave 1.014 and 0.979 (100 stretches): the process started second ran ≈ 2 %
+faster either way round, and in another pair of runs ≈ 2 % slower. Time both ways.
+
 Prints the median ratio of B's speed over A's (time A / time B per stretch), its quartiles,
 the count of stretches where B was faster, the ratio of the total times (which, unlike the
 median, weighs the stretches with a list build: use it where A and B build at different
@@ -52,15 +57,8 @@ def stretch(proc):
     return float(line[2])
 
 
-def main():
-    if len(sys.argv) < 3:
-        sys.exit(__doc__)
-    a, b = sys.argv[1], sys.argv[2]
-    stretches = int(sys.argv[3]) if len(sys.argv) > 3 else 400
-    steps = int(os.environ.get("STEPS", "10"))
-    ta = int(sys.argv[4]) if len(sys.argv) > 4 else 1
-    tb = int(sys.argv[5]) if len(sys.argv) > 5 else ta
-    scene = shlex.split(os.environ.get("SCENE", "--scene studies/peer-bench/box-bench.toml"))
+def run(a, b, stretches, steps, ta, tb, scene):
+    """One lockstep comparison: A and B started in that order, stretch times of each."""
     pa, pb = start(a, stretches, steps, ta, scene), start(b, stretches, steps, tb, scene)
     times_a, times_b = [], []
     for k in range(stretches):
@@ -73,18 +71,46 @@ def main():
         tails[name] = proc.stdout.read()
         if proc.wait() != 0:
             sys.exit(f"lockstep.py: {proc.args[0]} failed")
+    return times_a, times_b, tails
+
+
+def report(times_a, times_b, tails, label=""):
+    """Prints the comparison; returns (median ratio, total-time ratio) of B's speed over A's."""
     ratios = sorted(x / y for x, y in zip(times_a, times_b))
     q = statistics.quantiles(ratios, n=4)
     faster = sum(r > 1.0 for r in ratios)
-    print(f"B/A speed per stretch: median {statistics.median(ratios):.4f}, quartiles {q[0]:.4f} {q[2]:.4f}, "
+    median, total = statistics.median(ratios), sum(times_a) / sum(times_b)
+    print(f"{label}B/A speed per stretch: median {median:.4f}, quartiles {q[0]:.4f} {q[2]:.4f}, "
           f"range {ratios[0]:.3f}-{ratios[-1]:.3f}; B faster in {faster} of {len(ratios)} stretches")
-    print(f"median stretch [s]: A {statistics.median(times_a):.4f}, B {statistics.median(times_b):.4f}")
+    print(f"{label}median stretch [s]: A {statistics.median(times_a):.4f}, B {statistics.median(times_b):.4f}")
     # The median ignores the rare stretches with a list build: where the two runs build at
     # different rates (another skin, another list), only the totals compare their whole cost.
-    print(f"B/A speed over all stretches (total time A / total time B): {sum(times_a) / sum(times_b):.4f}")
+    print(f"{label}B/A speed over all stretches (total time A / total time B): {total:.4f}")
     for name in ("A", "B"):
         digest = [line for line in tails[name].splitlines() if line.startswith("state digest")]
-        print(f"{name}: {digest[0] if digest else 'no digest line'}")
+        print(f"{label}{name}: {digest[0] if digest else 'no digest line'}")
+    return median, total
+
+
+def main():
+    if len(sys.argv) < 3:
+        sys.exit(__doc__)
+    a, b = sys.argv[1], sys.argv[2]
+    stretches = int(sys.argv[3]) if len(sys.argv) > 3 else 400
+    steps = int(os.environ.get("STEPS", "10"))
+    ta = int(sys.argv[4]) if len(sys.argv) > 4 else 1
+    tb = int(sys.argv[5]) if len(sys.argv) > 5 else ta
+    scene = shlex.split(os.environ.get("SCENE", "--scene studies/peer-bench/box-bench.toml"))
+    if os.environ.get("BOTH", "0") != "1":
+        report(*run(a, b, stretches, steps, ta, tb, scene))
+        return
+    # Both ways: A started first, then B (new processes), and B/A of each combined, so that
+    # a bias towards the process started first (or second) cancels.
+    m1, t1 = report(*run(a, b, stretches, steps, ta, tb, scene), label="A first: ")
+    ta_b, tb_b, tails = run(b, a, stretches, steps, tb, ta, scene)
+    m2, t2 = report(tb_b, ta_b, {"A": tails["B"], "B": tails["A"]}, label="B first: ")
+    print(f"both ways: B/A speed {(m1 * m2) ** 0.5:.4f} by the medians, {(t1 * t2) ** 0.5:.4f} by the totals "
+          f"(geometric means; the two ways differ by {abs(m1 / m2 - 1) * 100:.1f} % by the medians)")
 
 
 if __name__ == "__main__":
