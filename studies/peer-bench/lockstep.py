@@ -107,8 +107,8 @@ def main():
     # Both ways: A started first, then B (new processes), and B/A of each combined, so that
     # a bias towards the process started first (or second) cancels.
     m1, t1 = report(*run(a, b, stretches, steps, ta, tb, scene), label="A first: ")
-    ta_b, tb_b, tails = run(b, a, stretches, steps, tb, ta, scene)
-    m2, t2 = report(tb_b, ta_b, {"A": tails["B"], "B": tails["A"]}, label="B first: ")
+    times_b, times_a, tails = run(b, a, stretches, steps, tb, ta, scene)
+    m2, t2 = report(times_a, times_b, {"A": tails["B"], "B": tails["A"]}, label="B first: ")
     print(f"both ways: B/A speed {(m1 * m2) ** 0.5:.4f} by the medians, {(t1 * t2) ** 0.5:.4f} by the totals "
           f"(geometric means; the two ways differ by {abs(m1 / m2 - 1) * 100:.1f} % by the medians)")
 

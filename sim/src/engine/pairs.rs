@@ -422,8 +422,8 @@ impl PendingPairs {
         audit: &mut BlockAudit,
         apart: &mut Vec<u32>,
     ) {
-        // Cut again here, where the cuts are seen (through `block`'s references the compiler
-        // knows no two lengths equal, and tested each array of a particle and a slot apart).
+        // Cut again here: through `block`'s references the compiler cannot see that the cut
+        // lengths are equal, and it bounds-checked each array of a particle and a slot apart.
         let (p, list) = (&p.aligned(), &list.aligned());
         let (mut slot, mut at) = (slots.start, 0);
         for &x in cross_owners {
