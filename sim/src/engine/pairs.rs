@@ -391,9 +391,7 @@ impl PendingPairs {
             // No cross owner, no near list (the common case on one thread): one stretch.
             let na = self.queue_tested::<SEP, _>(law, frame, p, dt, list, slots, blk, audit, &mut apart);
             self.flush::<false>(law, frame, p, dt, blk, audit);
-            for &k in &apart[..na] {
-                open_pair(law, k as usize, blk, &mut audit.dropped);
-            }
+            open_pairs(law, &apart[..na], blk, &mut audit.dropped);
             self.apart = apart;
             return;
         }
@@ -451,9 +449,7 @@ impl PendingPairs {
                 audit.dissipated += c.dissipated;
                 audit.work += c.work;
             }
-            for &k in &apart[..na] {
-                open_pair(law, k as usize, blk, &mut audit.dropped);
-            }
+            open_pairs(law, &apart[..na], blk, &mut audit.dropped);
             for c in xs.iter().filter(|c| !c.touching) {
                 audit.dropped += c.dropped;
             }
@@ -463,9 +459,7 @@ impl PendingPairs {
             None => self.queue_tested::<SEP, _>(law, frame, p, dt, list, slot..slots.end, blk, audit, apart),
         };
         self.flush::<false>(law, frame, p, dt, blk, audit);
-        for &k in &apart[..na] {
-            open_pair(law, k as usize, blk, &mut audit.dropped);
-        }
+        open_pairs(law, &apart[..na], blk, &mut audit.dropped);
     }
 
     /// Tests the local pair slots `slots` (ascending, none a cross slot) for contact and
@@ -746,6 +740,14 @@ fn separation<const SEP: u8>(frame: &PairFrame, x_i: DVec3, x_j: DVec3, shift: u
         SEP_PLAIN | SEP_SECTOR => x_i - x_j,
         SEP_SHIFTED => (x_i - x_j) + frame.shifts[shift as usize],
         _ => frame.separation(x_i, x_j, shift),
+    }
+}
+
+/// `open_pair` for each of a stretch's apart slots (`queue_tested`), in order.
+#[inline(always)]
+fn open_pairs(law: &Law, apart: &[u32], blk: &mut BlockPairs<'_>, dropped: &mut f64) {
+    for &k in apart {
+        open_pair(law, k as usize, blk, dropped);
     }
 }
 
