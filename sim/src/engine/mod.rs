@@ -26,6 +26,7 @@ use crate::walls::{Wall, WallCandidates, WallContact, WallOut};
 
 mod awake;
 mod pairs;
+mod prefetch;
 mod shared;
 pub use pairs::CrossResult;
 use pairs::{
@@ -633,6 +634,11 @@ impl Simulation {
                     let b1 = (b0 + OWNER_BLOCK).min(e);
                     let mut audit = BlockAudit::default();
                     let state = StateView::new(any_prescribed, (&*pos, &*vel, &*omega), s, radius, inv_mass);
+                    if !walls.is_empty() {
+                        let (l0, l1) = (b0 - s, b1 - s);
+                        let (ws, wo) = (&wsprings[l0 * stride..l1 * stride], &wouts[l0 * stride..l1 * stride]);
+                        prefetch_wall_state(&near_wall[b0..b1], ws, wo, stride);
+                    }
                     PENDING.with_borrow_mut(|pending| {
                         pending.clear();
                         let owners = b0..b1;
@@ -876,6 +882,23 @@ fn split_rows<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
         v = tail;
     }
     out
+}
+
+/// Prefetches the wall springs and outputs (`ws`, `wo`: `near.len()` times the wall stride) of
+/// a block's particles that may touch a wall (`near`), before the block's pairs, so that the
+/// walls' pass after them finds them in cache. Those particles are a few at one end of each
+/// column of cells in the spatial order, too sparse for the hardware prefetchers, and their
+/// wall state missed the caches: on the shared bed `wall_touching` waited on the spring's load
+/// for half of its time (2.5 % of a step), in the paper cell `wall_contacts` on the outputs of
+/// the walls a particle does not touch (3.4 %). Lockstep: 1.023 on the bed, 1.014 on the paper
+/// cell (results/session18-profile.md).
+#[inline(never)]
+fn prefetch_wall_state(near: &[bool], ws: &[DVec3], wo: &[WallOut], stride: usize) {
+    for (l, _) in near.iter().enumerate().filter(|(_, n)| **n) {
+        let walls = l * stride..(l + 1) * stride;
+        prefetch::prefetch(&ws[walls.clone()]);
+        prefetch::prefetch(&wo[walls]);
+    }
 }
 
 /// Contacts of particle `a` with every wall: adds their forces and torques to `f`, `t`, updates
