@@ -634,8 +634,9 @@ impl Simulation {
                     let b1 = (b0 + OWNER_BLOCK).min(e);
                     let mut audit = BlockAudit::default();
                     let state = StateView::new(any_prescribed, (&*pos, &*vel, &*omega), s, radius, inv_mass);
+                    // The block's slots relative to the range.
+                    let (l0, l1) = (b0 - s, b1 - s);
                     if !walls.is_empty() {
-                        let (l0, l1) = (b0 - s, b1 - s);
                         let (ws, wo) = (&wsprings[l0 * stride..l1 * stride], &wouts[l0 * stride..l1 * stride]);
                         prefetch_wall_state(&near_wall[b0..b1], ws, wo, stride);
                     }
@@ -659,7 +660,6 @@ impl Simulation {
                     });
                     // Walls, then the second half kick of the step (the block's sums are
                     // then complete), over the block's own sub-slices.
-                    let (l0, l1) = (b0 - s, b1 - s);
                     let (fs, ts) = (&mut blk.force[l0..l1], &mut blk.torque[l0..l1]);
                     if !walls.is_empty() {
                         let wsp = wsprings[l0 * stride..l1 * stride].chunks_exact_mut(stride);

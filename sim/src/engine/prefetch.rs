@@ -7,9 +7,11 @@
 #![allow(unsafe_code)]
 
 /// Bytes of a cache line.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 const LINE: usize = 64;
 
 /// Number of cache lines holding part of `bytes` bytes from address `addr`.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn lines_spanned(addr: usize, bytes: usize) -> usize {
     if bytes == 0 { 0 } else { (addr % LINE + bytes - 1) / LINE + 1 }
 }
