@@ -6,12 +6,13 @@
 //! - fig3a/fig3b: s_D and F_dev against μ_p for all/weak/strong, with block standard errors
 //!   (μ_p = 0 is drawn at 10⁻³ on the logarithmic axis);
 //! - fig4, fig5, fig6: P(f_n*) overall, P(f_n*) along the compressive direction, P(f_t*)
-//!   overall, one line per μ_p, log-linear inset;
+//!   overall, one line per μ_p, linear beside log-linear (the paper's inset, drawn beside the
+//!   linear chart so that neither hides the other);
 //! - fig7, fig8: P(f_n*) and P(f_t*) along the compressive (red) and tensile (blue) directions
 //!   and overall (green), one panel per μ_p;
 //! - band-map-mu-X: ω/Ω in the (r, z) bins with the fitted R_c(z) and the band bins outlined;
-//! - band-3d-mu-X: the particles of the window's last snapshot in 3D, coloured by ω/Ω as in the
-//!   Rerun recording (`analyze rerun`).
+//! - band-views-mu-X: the particles of the window's last snapshot, coloured by ω/Ω as in the
+//!   Rerun recording (`analyze rerun`): the cell from above and a thin (r, z) slice with R_c(z).
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -126,8 +127,11 @@ where
     } else {
         ("Fig. 2(a): deviatoric stress of the sub-networks (band bins)", "σ_dev [Pa]")
     };
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, (FONT, 20))
+    // The legend has a column of its own to the right: the points fill the chart's corners.
+    let body = root.titled(title, (FONT, 20)).map_err(err)?;
+    let (w, _) = body.dim_in_pixel();
+    let (plot, side) = body.split_horizontally(w.saturating_sub(150));
+    let mut chart = ChartBuilder::on(&plot)
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -137,24 +141,26 @@ where
     for (k, r) in runs.iter().enumerate() {
         let c = colour(k);
         let strong = band_points(&r.res, q(STRONG));
-        chart
-            .draw_series(strong.iter().map(|&(x, y)| Circle::new((x, y), 4, c.filled())))
-            .map_err(err)?
-            .label(format!("{} strong (●), weak (△), all (+)", mu_label(r.res.index.mu)))
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+        chart.draw_series(strong.iter().map(|&(x, y)| Circle::new((x, y), 4, c.filled()))).map_err(err)?;
         let weak = band_points(&r.res, q(WEAK));
         chart.draw_series(weak.iter().map(|&(x, y)| TriangleMarker::new((x, y), 5, c.stroke_width(1)))).map_err(err)?;
         let whole = band_points(&r.res, q(ALL));
         chart.draw_series(whole.iter().map(|&(x, y)| Cross::new((x, y), 4, c.stroke_width(1)))).map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FONT, 13))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    let text = |s: &str, x: i32, y: i32| side.draw_text(s, &(FONT, 14).into_text_style(&side), (x, y));
+    let mut y = 20;
+    for (k, r) in runs.iter().enumerate() {
+        side.draw(&Circle::new((14, y + 7), 5, colour(k).filled())).map_err(err)?;
+        text(&mu_label(r.res.index.mu), 28, y).map_err(err)?;
+        y += 22;
+    }
+    y += 14;
+    side.draw(&Circle::new((14, y + 7), 4, BLACK.filled())).map_err(err)?;
+    text("strong", 28, y).map_err(err)?;
+    side.draw(&TriangleMarker::new((14, y + 29), 5, BLACK.stroke_width(1))).map_err(err)?;
+    text("weak", 28, y + 22).map_err(err)?;
+    side.draw(&Cross::new((14, y + 51), 4, BLACK.stroke_width(1))).map_err(err)?;
+    text("all contacts", 28, y + 44).map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -232,61 +238,65 @@ fn pdf_points(h: &Histogram) -> Vec<(f64, f64)> {
     (0..h.counts.len()).filter(|&k| h.counts[k] > 0.0).map(|k| ((k as f64 + 0.5) * BIN, h.pdf(k).0)).collect()
 }
 
-/// One PDF chart (linear) with a log-linear inset, lines given as (label, colour, histogram).
+/// One PDF figure, lines given as (label, colour, histogram): the linear chart on the left and
+/// the log-linear one (the paper's inset) beside it on the right, so that neither covers the
+/// other; the legend sits in the log-linear chart's lower left corner, which the curves (all
+/// falling from P ≈ 1 at small f*) leave empty.
 fn pdf_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     xlab: &str,
     lines: &[(String, RGBColor, &Histogram)],
+    font: u32,
 ) -> Res
 where
     DB::ErrorType: 'static,
 {
     let pts: Vec<Vec<(f64, f64)>> = lines.iter().map(|l| pdf_points(l.2)).collect();
     let (_, y1) = range(pts.iter().flatten().map(|p| p.1), true);
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 18))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
+    let body = area.titled(title, (FONT, font + 5)).map_err(err)?;
+    let (w, _) = body.dim_in_pixel();
+    let (left, right) = body.split_horizontally((w as f64 * 0.56) as u32);
+    let mut chart = ChartBuilder::on(&left)
+        .margin(8)
+        .x_label_area_size(font * 3)
+        .y_label_area_size(font * 4)
         .build_cartesian_2d(0.0..4.0f64, 0.0..y1)
         .map_err(err)?;
-    chart.configure_mesh().x_desc(xlab).y_desc("P(f*)").label_style((FONT, 13)).draw().map_err(err)?;
+    chart.configure_mesh().x_desc(xlab).y_desc("P(f*)").label_style((FONT, font)).draw().map_err(err)?;
+    for (l, p) in lines.iter().zip(&pts) {
+        chart.draw_series(LineSeries::new(p.iter().copied(), l.1.stroke_width(2))).map_err(err)?;
+    }
+    let ymin = pts.iter().flatten().map(|p| p.1).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
+    let ymin = if ymin.is_finite() { ymin.max(y1 * 1e-6) } else { 1e-4 };
+    let mut c2 = ChartBuilder::on(&right)
+        .margin(8)
+        .x_label_area_size(font * 3)
+        .y_label_area_size(font * 4)
+        .build_cartesian_2d(0.0..6.0f64, (ymin * 0.5..y1 * 1.5).log_scale())
+        .map_err(err)?;
+    c2.configure_mesh()
+        .x_desc(xlab)
+        .y_desc("P(f*), log scale")
+        .label_style((FONT, font))
+        .y_labels(5)
+        .x_labels(4)
+        .draw()
+        .map_err(err)?;
     for (l, p) in lines.iter().zip(&pts) {
         let c = l.1;
-        chart
-            .draw_series(LineSeries::new(p.iter().copied(), c.stroke_width(2)))
+        c2.draw_series(LineSeries::new(p.iter().copied().filter(|q| q.1 > 0.0), c.stroke_width(1)))
             .map_err(err)?
             .label(l.0.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperMiddle)
-        .label_font((FONT, 12))
-        .background_style(WHITE.mix(0.85))
+    c2.configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .label_font((FONT, font.saturating_sub(1).max(9)))
+        .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .draw()
         .map_err(err)?;
-    // Log-linear inset in the upper right quarter.
-    let (w, h) = area.dim_in_pixel();
-    let inset = area.clone().shrink(
-        ((w as f64 * 0.55) as u32, (h as f64 * 0.30) as u32),
-        ((w as f64 * 0.42) as u32, (h as f64 * 0.42) as u32),
-    );
-    inset.fill(&WHITE).map_err(err)?;
-    let ymin = pts.iter().flatten().map(|p| p.1).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
-    let ymin = if ymin.is_finite() { ymin.max(y1 * 1e-6) } else { 1e-4 };
-    let mut c2 = ChartBuilder::on(&inset)
-        .margin(4)
-        .x_label_area_size(25)
-        .y_label_area_size(45)
-        .build_cartesian_2d(0.0..6.0f64, (ymin * 0.5..y1 * 1.5).log_scale())
-        .map_err(err)?;
-    c2.configure_mesh().label_style((FONT, 11)).y_labels(4).x_labels(4).draw().map_err(err)?;
-    for (l, p) in lines.iter().zip(&pts) {
-        c2.draw_series(LineSeries::new(p.iter().copied().filter(|q| q.1 > 0.0), l.1.stroke_width(1))).map_err(err)?;
-    }
     Ok(())
 }
 
@@ -309,7 +319,7 @@ where
         .map(|(k, r)| (mu_label(r.res.index.mu), colour(k), &r.pdfs.window[0][set][comp]))
         .collect();
     let xlab = if comp == 0 { "f_n* = f_n / <f_n>" } else { "f_t* = f_t / <f_t>" };
-    pdf_chart(root, title, xlab, &lines)?;
+    pdf_chart(root, title, xlab, &lines, 14)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -344,7 +354,7 @@ where
             ("overall".to_owned(), GREEN, &w[0][comp]),
         ];
         let xlab = if comp == 0 { "f_n*" } else { "f_t*" };
-        pdf_chart(panel, &mu_label(r.res.index.mu), xlab, &lines)?;
+        pdf_chart(panel, &mu_label(r.res.index.mu), xlab, &lines, 11)?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -402,32 +412,28 @@ where
         (0..g.nz).filter_map(|k| r.fits[k].map(|f| (f.r_c_m * mm, g.z_center(k) * mm))).collect();
     chart.draw_series(LineSeries::new(centres.iter().copied(), WHITE.stroke_width(2))).map_err(err)?;
     chart.draw_series(centres.iter().map(|&p| Circle::new(p, 4, WHITE.filled()))).map_err(err)?;
-    // Colour bar.
-    let mut cb = ChartBuilder::on(&bar)
-        .margin_top(50)
-        .margin_bottom(57)
-        .margin_right(10)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..1.0f64, 0.0..1.0f64)
-        .map_err(err)?;
-    cb.configure_mesh().disable_mesh().disable_x_axis().y_desc("ω/Ω").label_style((FONT, 13)).draw().map_err(err)?;
-    cb.draw_series((0..100).map(|k| {
-        let y = k as f64 / 100.0;
-        Rectangle::new([(0.0, y), (1.0, y + 0.01)], colour_map(y + 0.005).filled())
-    }))
-    .map_err(err)?;
+    colour_bar(&bar)?;
     root.present().map_err(err)?;
     Ok(())
 }
 
-/// The particles of one snapshot for the 3D preview: position [m], ω/Ω, glued.
+/// One particle of a snapshot for `band_views`: position [m], radius [m], ω/Ω, glued.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ViewParticle {
+    pub position_m: [f64; 3],
+    pub radius_m: f64,
+    pub omega_over_drive: f64,
+    pub glued: bool,
+}
+
+/// The particles of one snapshot (the last of the run's window) for `band_views`.
 #[derive(Debug, Clone, Default)]
 pub struct Snapshot3d {
     pub time_s: f64,
-    pub points: Vec<([f64; 3], f64, bool)>,
+    pub points: Vec<ViewParticle>,
 }
 
-/// Reads the last snapshot of the run's window for `band_3d`.
+/// Reads the last snapshot of the run's window for `band_views`.
 pub fn last_snapshot(res: &RunResult) -> anyhow::Result<Snapshot3d> {
     let (_, _, _, statics) = crate::analysis::setup(&res.index, &crate::analysis::Options::default())?;
     let omega = res.params.omega_drive_rad_per_s.unwrap_or(f64::NAN);
@@ -442,49 +448,139 @@ pub fn last_snapshot(res: &RunResult) -> anyhow::Result<Snapshot3d> {
             let (vx, vy) = (s.velocity_m_per_s[3 * k], s.velocity_m_per_s[3 * k + 1]);
             let r2 = p[0] * p[0] + p[1] * p[1];
             let w = if r2 > 0.0 { (-p[1] * vx + p[0] * vy) / r2 / omega } else { 0.0 };
-            out.points.push((p, w, statics.glued.get(id as usize).copied().unwrap_or(false)));
+            out.points.push(ViewParticle {
+                position_m: p,
+                radius_m: statics.radius_m.get(id as usize).copied().unwrap_or(f64::NAN),
+                omega_over_drive: w,
+                glued: statics.glued.get(id as usize).copied().unwrap_or(false),
+            });
         }
         Ok(())
     })?;
     Ok(out)
 }
 
-/// A 3D view of the cell in the last snapshot: free particles coloured by ω/Ω as in the Rerun
-/// recording (`analyze rerun`), glued particles grey; drawn far to near.
-fn band_3d<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunFigures, snap: &Snapshot3d) -> Res
+/// Half-angle [rad] of the slice drawn in the (r, z) panel of `band_views`, about the middle of
+/// the sector.
+const SLICE_HALF_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
+
+fn particle_colour(p: &ViewParticle) -> RGBColor {
+    if p.glued { RGBColor(150, 150, 150) } else { colour_map(p.omega_over_drive) }
+}
+
+/// The band in the particles of the window's last snapshot, coloured by ω/Ω (the colours of
+/// the Rerun recording; glued particles grey): (a) the cell seen from above, each particle
+/// where it is, the top of the packing drawn last, so the band shows as the ring where the
+/// colour turns; (b) the particles of a 6° slice through the middle of the sector in the
+/// (r, z) plane, drawn to scale, with the fitted centre R_c(z) of the band; a colour bar.
+fn band_views<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunFigures, snap: &Snapshot3d) -> Res
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
     let mm = 1e3;
-    let sb = run.res.index.scene.split_bottom.unwrap_or_default();
-    let (r1, top) = (sb.r_outer_m * mm, (run.res.grid.z0 + run.res.grid.nz as f64 * run.res.grid.dz) * mm);
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!("{}, t = {:.2} s: particles coloured by ω/Ω (glued grey)", mu_label(run.res.index.mu), snap.time_s),
-            (FONT, 18),
-        )
+    let res = &run.res;
+    let g = &res.grid;
+    let sb = res.index.scene.split_bottom.unwrap_or_default();
+    let title = format!(
+        "{}, t = {:.2} s: particles coloured by ω/Ω (glued grey) — (a) from above, (b) a 6° slice in the (r, z) plane",
+        mu_label(res.index.mu),
+        snap.time_s
+    );
+    let body = root.titled(&title, (FONT, 17)).map_err(err)?;
+    let (w, _) = body.dim_in_pixel();
+    let (panels, bar) = body.split_horizontally(w.saturating_sub(110));
+    let (pw, _) = panels.dim_in_pixel();
+    let (top, slice) = panels.split_horizontally(pw * 9 / 20);
+    let r_out = sb.r_outer_m * mm;
+    let sector = g.sector_rad;
+    // (a) From above: x, y over the sector.
+    let (x0, x1) = ((r_out * sector.cos()).min(0.0) - 1.0, r_out + 1.0);
+    let y1 = r_out * sector.sin().max(if sector > std::f64::consts::FRAC_PI_2 { 1.0 } else { 0.0 }) + 1.0;
+    let mut a = ChartBuilder::on(&top)
+        .caption("(a) from above", (FONT, 15))
         .margin(10)
-        .margin_top(45)
-        .build_cartesian_3d(0.0..r1, 0.0..top.max(0.5 * r1), 0.0..r1)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, -1.0..y1)
         .map_err(err)?;
-    chart.with_projection(|mut p| {
-        p.pitch = 0.7;
-        p.yaw = 0.8;
-        p.scale = 0.9;
-        p.into_matrix()
-    });
-    chart.configure_axes().label_style((FONT, 12)).draw().map_err(err)?;
-    // plotters' 3D axes: x and z horizontal, y up; ours: x, y horizontal, z up.
-    let mut pts: Vec<&([f64; 3], f64, bool)> = snap.points.iter().collect();
-    pts.sort_by(|a, b| (b.0[0] + b.0[1]).total_cmp(&(a.0[0] + a.0[1])));
-    chart
-        .draw_series(pts.iter().map(|(p, w, glued)| {
-            let c = if *glued { RGBColor(150, 150, 150) } else { colour_map(*w) };
-            Circle::new((p[0] * mm, p[2] * mm, p[1] * mm), 2, c.filled())
-        }))
+    a.configure_mesh().disable_mesh().x_desc("x [mm]").y_desc("y [mm]").label_style((FONT, 13)).draw().map_err(err)?;
+    // Pixels per mm, to draw the particles to scale.
+    let scale_a = a.plotting_area().dim_in_pixel().0 as f64 / (x1 - x0);
+    let mut by_height: Vec<&ViewParticle> = snap.points.iter().collect();
+    by_height.sort_by(|p, q| p.position_m[2].total_cmp(&q.position_m[2]));
+    a.draw_series(by_height.iter().map(|p| {
+        let radius = (p.radius_m * mm * scale_a).round().max(1.0) as i32;
+        Circle::new((p.position_m[0] * mm, p.position_m[1] * mm), radius, particle_colour(p).filled())
+    }))
+    .map_err(err)?;
+    // The split at the bottom, dashed: the band starts there.
+    let split: Vec<(f64, f64)> = (0..=60)
+        .map(|k| {
+            let phi = sector * k as f64 / 60.0;
+            (sb.r_split_m * mm * phi.cos(), sb.r_split_m * mm * phi.sin())
+        })
+        .collect();
+    a.draw_series(split.chunks(2).map(|c| PathElement::new(c.to_vec(), WHITE.stroke_width(2)))).map_err(err)?;
+    // (b) The slice in (r, z).
+    let (r0, r1) = (g.r0 * mm, (g.r0 + g.nr as f64 * g.dr) * mm);
+    let z_top = snap.points.iter().map(|p| p.position_m[2] + p.radius_m).fold(0.0f64, f64::max) * mm;
+    // The same mm per pixel on both axes (the panel's size less its caption, labels and margins),
+    // unless the packing is taller than that.
+    let (sw, sh) = slice.dim_in_pixel();
+    let aspect = (sh as f64 - 100.0).max(1.0) / (sw as f64 - 70.0).max(1.0);
+    let (z0, z1) = (g.z0 * mm, (z_top + 1.0).max(g.z0 * mm + aspect * (r1 - r0)));
+    let mut b = ChartBuilder::on(&slice)
+        .caption("(b) slice through the middle of the sector; black: R_c(z) of the erf fit", (FONT, 15))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(r0..r1, z0..z1)
         .map_err(err)?;
+    b.configure_mesh().disable_mesh().x_desc("r [mm]").y_desc("z [mm]").label_style((FONT, 13)).draw().map_err(err)?;
+    let scale_b = b.plotting_area().dim_in_pixel().0 as f64 / (r1 - r0);
+    let mid = 0.5 * sector;
+    b.draw_series(
+        snap.points
+            .iter()
+            .filter(|p| {
+                let phi = p.position_m[1].atan2(p.position_m[0]);
+                (phi - mid).abs() <= SLICE_HALF_RAD
+            })
+            .map(|p| {
+                let r = (p.position_m[0].powi(2) + p.position_m[1].powi(2)).sqrt() * mm;
+                let radius = (p.radius_m * mm * scale_b).round().max(1.0) as i32;
+                Circle::new((r, p.position_m[2] * mm), radius, particle_colour(p).filled())
+            }),
+    )
+    .map_err(err)?;
+    let centres: Vec<(f64, f64)> =
+        (0..g.nz).filter_map(|k| res.fits[k].map(|f| (f.r_c_m * mm, g.z_center(k) * mm))).collect();
+    b.draw_series(LineSeries::new(centres.iter().copied(), BLACK.stroke_width(3))).map_err(err)?;
+    b.draw_series(centres.iter().map(|&p| Circle::new(p, 5, BLACK.filled()))).map_err(err)?;
+    colour_bar(&bar)?;
     root.present().map_err(err)?;
+    Ok(())
+}
+
+/// A vertical ω/Ω colour bar (viridis, 0 to 1) filling `bar`.
+fn colour_bar<DB: DrawingBackend>(bar: &DrawingArea<DB, Shift>) -> Res
+where
+    DB::ErrorType: 'static,
+{
+    let mut cb = ChartBuilder::on(bar)
+        .margin_top(50)
+        .margin_bottom(57)
+        .margin_right(10)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..1.0f64, 0.0..1.0f64)
+        .map_err(err)?;
+    cb.configure_mesh().disable_mesh().disable_x_axis().y_desc("ω/Ω").label_style((FONT, 13)).draw().map_err(err)?;
+    cb.draw_series((0..100).map(|k| {
+        let y = k as f64 / 100.0;
+        Rectangle::new([(0.0, y), (1.0, y + 0.01)], colour_map(y + 0.005).filled())
+    }))
+    .map_err(err)?;
     Ok(())
 }
 
@@ -512,26 +608,27 @@ pub fn draw_all(runs: &[RunFigures], dir: &Path) -> anyhow::Result<Vec<PathBuf>>
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut out = Vec::new();
     let size = (900u32, 640u32);
+    let wide = (1100u32, 560u32);
     both!(dir, "fig2a-sigma-dev-vs-p", size, out, |root| fig2(&root, runs, false));
     both!(dir, "fig2b-fabric-dev-vs-p", size, out, |root| fig2(&root, runs, true));
     both!(dir, "fig3a-s-d-vs-mu", size, out, |root| fig3(&root, runs, false));
     both!(dir, "fig3b-fabric-dev-vs-mu", size, out, |root| fig3(&root, runs, true));
-    both!(dir, "fig4-pdf-normal", size, out, |root| fig_pdf(&root, runs, 0, 0, "Fig. 4: P(f_n*) of the band contacts"));
-    both!(dir, "fig5-pdf-normal-compressive", size, out, |root| fig_pdf(
+    both!(dir, "fig4-pdf-normal", wide, out, |root| fig_pdf(&root, runs, 0, 0, "Fig. 4: P(f_n*) of the band contacts"));
+    both!(dir, "fig5-pdf-normal-compressive", wide, out, |root| fig_pdf(
         &root,
         runs,
         1,
         0,
         "Fig. 5: P(f_n*) along the compressive direction"
     ));
-    both!(dir, "fig6-pdf-tangential", size, out, |root| fig_pdf(
+    both!(dir, "fig6-pdf-tangential", wide, out, |root| fig_pdf(
         &root,
         runs,
         0,
         1,
         "Fig. 6: P(f_t*) of the band contacts"
     ));
-    let big = (1200u32, 800u32);
+    let big = (1500u32, 960u32);
     both!(dir, "fig7-pdf-normal-directions", big, out, |root| fig_directions(
         &root,
         runs,
@@ -548,8 +645,8 @@ pub fn draw_all(runs: &[RunFigures], dir: &Path) -> anyhow::Result<Vec<PathBuf>>
         let name = format!("band-map-mu-{}", r.res.index.mu);
         both!(dir, name, (900u32, 520u32), out, |root| band_map(&root, r));
         let snap = last_snapshot(&r.res)?;
-        let name = format!("band-3d-mu-{}", r.res.index.mu);
-        both!(dir, name, (900u32, 700u32), out, |root| band_3d(&root, r, &snap));
+        let name = format!("band-views-mu-{}", r.res.index.mu);
+        both!(dir, name, (1400u32, 640u32), out, |root| band_views(&root, r, &snap));
     }
     Ok(out)
 }

@@ -15,6 +15,7 @@ pub mod pdf;
 #[cfg(feature = "rerun")]
 pub mod rerun_view;
 pub mod steady;
+pub mod summary;
 pub mod sweep;
 pub mod tables;
 pub mod tensor;

@@ -13,7 +13,14 @@ use shearcell_proto::LONG_VERSION;
 /// shearcell analysis: reads MCAP logs written by `sim` and writes tables (CSV, Parquet) and
 /// figures (PNG, SVG).
 ///
+/// Without a subcommand, `analyze LOG... [--pdf] [--out DIR]` analyses one run (a log and any
+/// `sim resume` continuations of it) as `analyze fields` does, writes its tables to DIR
+/// (default: next to the first log, run.mcap -> run.analysis/) and prints the result: the
+/// window, the shear band at the surface, the band averages of p, mu_macro, F_v, F_dev,
+/// coordination and I with block errors, and with --pdf the force-PDF summary.
+///
 /// Examples:
+///   analyze run.mcap --pdf                          the result of one run, tables in run.analysis/
 ///   analyze info run.mcap
 ///   analyze export run.mcap --what contacts --snapshots last --out contacts.parquet
 ///   analyze fields run.mcap --out fields/          coarse-grained fields and the shear band
@@ -22,9 +29,27 @@ use shearcell_proto::LONG_VERSION;
 ///   analyze rerun run.mcap --out run.rrd            3D recording (build with --features rerun)
 #[derive(Debug, Parser)]
 #[command(name = "analyze", version = LONG_VERSION, long_version = LONG_VERSION, verbatim_doc_comment)]
+#[command(args_conflicts_with_subcommands = true, subcommand_value_name = "COMMAND")]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+/// `analyze LOG... [--pdf] [--out DIR]`: one run, analysed and summarised.
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// Log(s) of one run (a log and its `sim resume` continuations).
+    logs: Vec<PathBuf>,
+    /// Output folder of the tables (default: the first log's name with `.analysis`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also the force PDFs of the band contacts and their summary (as `fields --pdf`).
+    #[arg(long)]
+    pdf: bool,
+    #[command(flatten)]
+    analysis: AnalysisArgs,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -276,8 +301,71 @@ fn main() -> ExitCode {
     }
 }
 
+/// The default output folder of `analyze LOG`: `run.mcap` -> `run.analysis` beside it.
+fn default_out(log: &std::path::Path) -> PathBuf {
+    log.with_extension("analysis")
+}
+
+/// `analyze fields` and the default form: the fields, band and (with `pdf`) PDF tables of one
+/// run in `out`, the description in `out/fields.txt`; returns the run and its PDFs.
+fn fields_command(
+    logs: &[PathBuf],
+    out: &std::path::Path,
+    pdf: bool,
+    analysis: &AnalysisArgs,
+) -> anyhow::Result<(shearcell_analyze::analysis::RunResult, Option<shearcell_analyze::pdf::Pdfs>)> {
+    let opts = analysis.options()?;
+    let t0 = std::time::Instant::now();
+    let res = analyze_run(logs, &opts)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let mut fields = tables::fields_frame(&res)?;
+    let mut band = tables::band_frame(&res)?;
+    tables::write_both(&mut fields, out, "fields")?;
+    tables::write_both(&mut band, out, "band")?;
+    let mut text = tables::describe(&res);
+    let pdfs = if pdf {
+        let p = shearcell_analyze::pdf::compute(&res, &opts, &thetas(analysis.theta_c))?;
+        tables::write_both(&mut tables::pdf_frame(&p)?, out, "pdf")?;
+        tables::write_both(&mut tables::pdf_summary_frame(&p)?, out, "pdf-summary")?;
+        text += &format!("pdf: {} band contacts (theta_c = {} deg)\n", p.window[0][0][0].n, analysis.theta_c);
+        Some(p)
+    } else {
+        None
+    };
+    std::fs::write(out.join("fields.txt"), &text)?;
+    eprint!("{text}");
+    eprintln!(
+        "analyze: {} bins ({} in the band), {:.0} contacts/s; wrote {}/fields.*, band.*{}",
+        res.fields.len(),
+        res.band.iter().filter(|b| **b).count(),
+        res.contacts_read as f64 / secs,
+        out.display(),
+        if pdf { ", pdf.*, pdf-summary.*" } else { "" }
+    );
+    Ok((res, pdfs))
+}
+
 fn real_main() -> anyhow::Result<()> {
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    let Some(command) = cli.command else {
+        let RunArgs { logs, out, pdf, analysis } = cli.run;
+        let Some(first) = logs.first() else {
+            anyhow::bail!(
+                "no log given: `analyze LOG... [--pdf] [--out DIR]` analyses one run, or name a \
+                 subcommand (info, export, fields, sweep, figures, rerun); see `analyze --help`"
+            );
+        };
+        let out = out.unwrap_or_else(|| default_out(first));
+        let (res, pdfs) = fields_command(&logs, &out, pdf, &analysis)?;
+        print!("{}", shearcell_analyze::summary::run_summary(&res, pdfs.as_ref()));
+        println!(
+            "tables: {}/ (fields, band{}; conventions in fields.txt)",
+            out.display(),
+            if pdf { ", pdf, pdf-summary" } else { "" }
+        );
+        return Ok(());
+    };
+    match command {
         Command::Info { log } => {
             let i = shearcell_analyze::info::info(&log)?;
             if let Some(s) = &i.scene {
@@ -291,6 +379,21 @@ fn real_main() -> anyhow::Result<()> {
                     s.dt_s,
                     s.end_time_s
                 );
+                if let Some(sb) = &s.split_bottom {
+                    println!(
+                        "split_bottom: r_inner = {} m, r_split = {} m, r_outer = {} m, sector {} deg, rotation_hz = {} 1/s, \
+                         mu_shear = {}, shear_time = {} s, {} free + {} glued particles",
+                        sb.r_inner_m,
+                        sb.r_split_m,
+                        sb.r_outer_m,
+                        sb.sector_deg,
+                        sb.rotation_hz,
+                        sb.mu_shear,
+                        sb.shear_s,
+                        sb.free_particles,
+                        sb.glued_particles
+                    );
+                }
             }
             for (topic, n) in &i.counts {
                 println!("{topic:<12} {n} messages");
@@ -323,30 +426,7 @@ fn real_main() -> anyhow::Result<()> {
             }
         }
         Command::Fields { logs, out, pdf, analysis } => {
-            let opts = analysis.options()?;
-            let t0 = std::time::Instant::now();
-            let res = analyze_run(&logs, &opts)?;
-            let secs = t0.elapsed().as_secs_f64();
-            let mut fields = tables::fields_frame(&res)?;
-            let mut band = tables::band_frame(&res)?;
-            tables::write_both(&mut fields, &out, "fields")?;
-            tables::write_both(&mut band, &out, "band")?;
-            let mut text = tables::describe(&res);
-            if pdf {
-                let p = shearcell_analyze::pdf::compute(&res, &opts, &thetas(analysis.theta_c))?;
-                tables::write_both(&mut tables::pdf_frame(&p)?, &out, "pdf")?;
-                tables::write_both(&mut tables::pdf_summary_frame(&p)?, &out, "pdf-summary")?;
-                text += &format!("pdf: {} band contacts (theta_c = {} deg)\n", p.window[0][0][0].n, analysis.theta_c);
-            }
-            std::fs::write(out.join("fields.txt"), &text)?;
-            eprint!("{text}");
-            eprintln!(
-                "analyze: {} bins ({} in the band), {:.0} contacts/s; wrote {}/fields.*, band.*",
-                res.fields.len(),
-                res.band.iter().filter(|b| **b).count(),
-                res.contacts_read as f64 / secs,
-                out.display()
-            );
+            fields_command(&logs, &out, pdf, &analysis)?;
         }
         Command::Sweep { logs, out, analysis } => {
             let opts = analysis.options()?;

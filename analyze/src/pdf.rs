@@ -206,8 +206,10 @@ pub fn compute(res: &RunResult, opts: &Options, thetas_deg: &[f64]) -> anyhow::R
 }
 
 type Summary = (&'static str, fn(&Histogram) -> f64);
-const SUMMARIES: [Summary; 5] = [
+const SUMMARIES: [Summary; 6] = [
     ("mean", Histogram::mean),
+    // P(f*) of the first bin, f* in [0, 0.1): the weak-force head of Figs. 4-8, P(f* = 0.05).
+    ("p_head", |h| h.pdf(0).0),
     ("variance", Histogram::variance),
     ("weak_fraction", Histogram::weak_fraction),
     ("tail_slope", Histogram::tail_slope),

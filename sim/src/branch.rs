@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use shearcell_proto::{LogReader, ReadError, Topic, v1};
 
 use crate::config::{ConfigError, SceneSpec, parse_scene};
+use crate::engine::Simulation;
+use crate::walls::Motion;
 
 #[derive(Debug, thiserror::Error)]
 pub enum BranchError {
@@ -125,6 +127,34 @@ pub fn apply_set(spec: &mut SceneSpec, assignment: &str) -> Result<(String, Stri
         return Err(BranchError::Set(format!("{key}={value}: needs contact.kt > 0")));
     }
     Ok((key.to_owned(), old.to_string(), v.to_string()))
+}
+
+/// Puts the branch's μ_p and rotation rate into a state restored from the parent's checkpoint,
+/// which carries the parent's. A restored state keeps the checkpoint's friction and wall
+/// rotation, so without this a `--set contact.mu` or `--set split_bottom.rotation_hz` on a
+/// checkpoint taken while shearing (or in a scene without a preparation) was recorded in the
+/// new log's scene and events but did not act. From a checkpoint of a split-bottom cell before
+/// its shearing (settling, prepared) nothing is done here: the protocol switches both on when
+/// the shearing starts. A value equal to the checkpoint's
+/// is left alone, so that a branch without changes, and every resume, stays bit for bit.
+pub fn apply_to_restored(sim: &mut Simulation, spec: &SceneSpec) {
+    if spec.split_bottom.is_some() && sim.phase != crate::protocol::SHEAR {
+        return;
+    }
+    if sim.law.tangential.mu.to_bits() != spec.contact.mu.to_bits() {
+        sim.set_friction(spec.contact.mu);
+    }
+    if let Some(sb) = &spec.split_bottom {
+        let omega = sb.omega();
+        let differs = sim
+            .walls
+            .iter()
+            .any(|w| matches!(w.motion, Motion::RotateZ { omega: o, .. } if o.to_bits() != omega.to_bits()));
+        if differs {
+            crate::scene::split_bottom::set_rotation(&mut sim.walls, omega);
+            sim.sync_glued();
+        }
+    }
 }
 
 #[cfg(test)]

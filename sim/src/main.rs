@@ -275,6 +275,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
     if let Some(p) = &parent {
         snapshot::restore(&mut sim, &p.checkpoint)
             .map_err(|e| anyhow::anyhow!("{}: cannot branch: {e}", p.path.display()))?;
+        branch::apply_to_restored(&mut sim, &spec);
         scene_msg.parent_log = p.path.display().to_string();
         scene_msg.parent_checkpoint_time_s = p.checkpoint.time_s;
     }

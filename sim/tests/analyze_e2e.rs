@@ -88,11 +88,13 @@ fn demo_logs_to_sweep_table_and_figures() {
         let name = f.file_name().unwrap().to_str().unwrap();
         if name.ends_with(".png") {
             let size = if name.starts_with("fig7") || name.starts_with("fig8") {
-                (1200, 800)
+                (1500, 960)
             } else if name.starts_with("band-map") {
                 (900, 520)
-            } else if name.starts_with("band-3d") {
-                (900, 700)
+            } else if name.starts_with("band-views") {
+                (1400, 640)
+            } else if name.starts_with("fig4") || name.starts_with("fig5") || name.starts_with("fig6") {
+                (1100, 560)
             } else {
                 (900, 640)
             };
@@ -102,4 +104,35 @@ fn demo_logs_to_sweep_table_and_figures() {
             assert!(svg.starts_with("<svg") && svg.contains("<text") && svg.len() > 5000, "{name}");
         }
     }
+    analyze_run_mcap_pdf_as_typed(dir.path(), &dir.path().join("mu-0.5.mcap"));
+}
+
+/// The product card's command, exactly as typed: `analyze run.mcap --pdf` in the folder of a
+/// demo log. It writes the tables to `run.analysis/` and prints the run's result, which must be
+/// the library's summary of the same analysis with the default options.
+fn analyze_run_mcap_pdf_as_typed(dir: &Path, demo_log: &Path) {
+    std::fs::copy(demo_log, dir.join("run.mcap")).unwrap();
+    let exe = Path::new(env!("CARGO_BIN_EXE_sim")).with_file_name(format!("analyze{}", std::env::consts::EXE_SUFFIX));
+    assert!(exe.exists(), "{} missing: the workspace's tests build it (`cargo test --workspace`)", exe.display());
+    let o = Command::new(&exe).args(["run.mcap", "--pdf"]).current_dir(dir).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "analyze run.mcap --pdf: {stdout}{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["fields.csv", "fields.parquet", "band.csv", "pdf.csv", "pdf-summary.csv", "fields.txt"] {
+        assert!(dir.join("run.analysis").join(f).exists(), "run.analysis/{f} missing");
+    }
+    for expect in
+        ["window:", "R_c = ", "W = ", "mu_macro", "F_v", "F_dev", "coordination", "tail slope", "compressive - tensile"]
+    {
+        assert!(stdout.contains(expect), "`{expect}` missing in:\n{stdout}");
+    }
+    let logs = vec![dir.join("run.mcap")];
+    let opts = Options::default();
+    let res = shearcell_analyze::analysis::analyze_run(&logs, &opts).unwrap();
+    let pdfs = pdf::compute(&res, &opts, &[30.0, 20.0, 45.0]).unwrap();
+    let expected = shearcell_analyze::summary::run_summary(&res, Some(&pdfs));
+    assert!(stdout.starts_with(&expected), "printed:\n{stdout}\nexpected:\n{expected}");
+    // And the numbers are physical: a band inside the cell, and mu_macro in (0, 1).
+    let line = stdout.lines().find(|l| l.trim_start().starts_with("mu_macro")).unwrap();
+    let mu: f64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(mu > 0.02 && mu < 1.0, "{line}");
 }

@@ -195,3 +195,54 @@ fn resume_keeps_the_end_override_and_set_changes() {
         assert!((t - 0.02).abs() < 1e-5, "{}: last checkpoint at {t} s", log.display());
     }
 }
+
+/// The walls' rotation rates in a checkpoint [rad/s], of the walls that rotate.
+fn rotating_wall_omegas(c: &v1::Checkpoint) -> Vec<f64> {
+    c.wall_omega_rad_per_s.iter().copied().filter(|w| *w != 0.0).collect()
+}
+
+/// Regression: `--set contact.mu` on a branch from a checkpoint taken while the run was going
+/// (a box scene, or a split-bottom cell while shearing) and `--set split_bottom.rotation_hz`
+/// on a shearing checkpoint were recorded in the new log but did not act: restoring the
+/// checkpoint put the parent's friction and wall rotation back. A branch without changes stays
+/// bit for bit the run it came from.
+#[test]
+fn set_on_a_running_checkpoint_changes_friction_and_rotation() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let run = |args: &[&str]| {
+        let o = sim().args(args).arg("--quiet").output().unwrap();
+        assert!(o.status.success(), "sim {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        last_checkpoint(Path::new(args.iter().skip_while(|a| **a != "--out").nth(1).unwrap())).unwrap()
+    };
+    // A box scene (mu = 0.5) run to 0.02 s, then continued to 0.04 s with mu = 0 and unchanged.
+    run(&["--scene", scene().to_str().unwrap(), "--end", "0.02", "--out", &p("box.mcap")]);
+    let same = run(&["--from", &p("box.mcap"), "--end", "0.04", "--out", &p("same.mcap")]);
+    let whole = run(&["--scene", scene().to_str().unwrap(), "--end", "0.04", "--out", &p("whole.mcap")]);
+    assert_eq!(bits(&same), bits(&whole), "a branch without changes is the run it came from");
+    let frictionless =
+        run(&["--from", &p("box.mcap"), "--end", "0.04", "--set", "contact.mu=0", "--out", &p("mu0.mcap")]);
+    assert_eq!((same.mu, frictionless.mu), (0.5, 0.0), "the checkpoints' friction");
+    assert_ne!(bits(&frictionless), bits(&same), "mu = 0 must change the trajectory");
+    // A split-bottom cell (0.25 1/s) sheared 0.04 s, then continued at another rate.
+    let tiny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/scenes/tiny-split-bottom.toml");
+    let sheared = run(&["--scene", tiny.to_str().unwrap(), "--out", &p("tiny.mcap")]);
+    assert_eq!(sheared.phase, "shear");
+    let tau = std::f64::consts::TAU;
+    assert!(rotating_wall_omegas(&sheared).iter().all(|w| *w == tau * 0.25), "{:?}", sheared.wall_omega_rad_per_s);
+    let slower = run(&[
+        "--from",
+        &p("tiny.mcap"),
+        "--set",
+        "split_bottom.rotation_hz=0.1",
+        "--set",
+        "contact.mu=0.2",
+        "--set",
+        "split_bottom.shear_time=0.06",
+        "--out",
+        &p("slower.mcap"),
+    ]);
+    let omegas = rotating_wall_omegas(&slower);
+    assert!(!omegas.is_empty() && omegas.iter().all(|w| *w == tau * 0.1), "{:?}", slower.wall_omega_rad_per_s);
+    assert_eq!(slower.mu, 0.2);
+}

@@ -13,8 +13,8 @@
 # Environment: RUNS (log folder, default runs/friction-sweep), JOBS (branches run at once,
 # default 1), THREADS (threads per branch, default all cores / JOBS), NICE (default 0),
 # SKIP_SIM=1 (analysis only). On 2 cores, JOBS=2 gets about as many branches through per
-# hour as one branch on both cores (≈ 5 % more in session 10; ≈ 20 % more before the 2-thread
-# step's waits were cut): results/paper-cell.md has the measurements.
+# hour as one branch on both cores (≈ 5 % more at 6e4e275, 2026-12-17; ≈ 20 % more at f9ccce0,
+# before the 2-thread step's waits were cut): results/paper-cell.md has the measurements.
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 cd "$root"

@@ -18,14 +18,15 @@ Usage (from the repository root):
 
 For 1-thread comparisons pin both to one CPU (`taskset -c 1 studies/peer-bench/lockstep.py
 ...`): the two vCPUs of these VMs need not run at the same speed, and an unpinned process may
-stay on one of them. On the Zen 5 VM of session 16, one binary against itself (300 stretches of
-10 steps, pinned, ≈ 45 s) gave 0.996 and 1.008, quartiles ≈ ±5 %, where alternated whole runs
-(pairs.sh, 12 rounds, ≈ 4 min) spread 0.74-1.19 per round.
+stay on one of them. On the Zen 5 VM (2026-12-20, 29e6df4), one binary against itself (300
+stretches of 10 steps, pinned, ≈ 45 s) gave 0.996 and 1.008, quartiles ≈ ±5 %, where
+alternated whole runs (pairs.sh, 12 rounds, ≈ 4 min) spread 0.74-1.19 per round
+(results/perf/lockstep-timing.md).
 
 BOTH=1 (environment) runs the comparison twice, the second time with B started first, and
-prints the geometric mean of the two ways as well. In session 17 one binary against a build
-of the same code gave 1.014 and 0.979 (100 stretches): the process started second ran ≈ 2 %
-faster either way round, and in another pair of runs ≈ 2 % slower. Time both ways.
+prints the geometric mean of the two ways as well. On 2026-12-20 (281aab8) one binary against a
+build of the same code gave 1.014 and 0.979 (100 stretches): the process started second ran
+≈ 2 % faster either way round, and in another pair of runs ≈ 2 % slower. Time both ways.
 
 Prints the median ratio of B's speed over A's (time A / time B per stretch), its quartiles,
 the count of stretches where B was faster, the ratio of the total times (which, unlike the

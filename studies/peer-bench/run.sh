@@ -49,7 +49,7 @@ for (code, cores), v in order:
           if (code, cores, r) in by_round and ("shearcell", cores, r) in by_round]
     per_round = f"{statistics.median(rs):.2f} ({min(rs):.2f}–{max(rs):.2f})" if rs else "–"
     print(f"| {code} | {cores} | {len(v)} | {m:.3e} | {m / ours[cores]:.2f} | {per_round} |")
-# "AMD EPYC" alone names several machines these sessions ran on: family, model and caches too.
+# "AMD EPYC" alone names several of the machines this project was measured on: family, model and caches too.
 cpu_info = dict(l.split(':', 1) for l in subprocess.run(['lscpu'], capture_output=True, text=True).stdout.splitlines() if ':' in l)
 field = lambda k: cpu_info.get(k, '?').strip()
 cpu = f"{field('Model name')} (family {field('CPU family')}, model {field('Model')}; L1d, L2, L3: {field('L1d cache')}, {field('L2 cache')}, {field('L3 cache')}; {field('CPU(s)')} CPUs)"

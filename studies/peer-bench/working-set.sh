@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Is a bed step bound by memory? Two measurements on 1 thread (results/session14-profile.md):
+# Is a bed step bound by memory? Two measurements on 1 thread (results/perf/memory.md):
 #  1. the shared bed tiled NX x NY times along its periodic axes (the same packing, so the same
 #     contacts per particle, with 2 and 4 times the working set): ns per contact of each;
 #  2. two copies of the 1-thread bench side by side against one alone (do the two cores slow

@@ -891,7 +891,7 @@ fn split_rows<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
 /// wall state missed the caches: on the shared bed `wall_touching` waited on the spring's load
 /// for half of its time (2.5 % of a step), in the paper cell `wall_contacts` on the outputs of
 /// the walls a particle does not touch (3.4 %). Lockstep, both ways: 1.003–1.028 on the bed,
-/// 1.014–1.023 on the paper cell, about 1–2 % (results/session18-profile.md).
+/// 1.014–1.023 on the paper cell, about 1–2 % (results/perf/walls-and-prefetch.md).
 #[inline(never)]
 fn prefetch_wall_state(near: &[bool], ws: &[DVec3], wo: &[WallOut], stride: usize) {
     for (l, _) in near.iter().enumerate().filter(|(_, n)| **n) {

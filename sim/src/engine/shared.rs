@@ -10,7 +10,7 @@
 //! holds the arrays as raw parts and hands out pieces only in that order: a chunk's pieces live
 //! no longer than its `ChunkGuard`, each claimed by one job (`Region::claim`); a range's pieces
 //! only through `AllDone`, which exists once every guard is dropped, each range once. This is
-//! the second of the two places the project allows `unsafe` (ARCHITECTURE.md).
+//! one of the three places the project allows `unsafe` (ARCHITECTURE.md).
 #![allow(unsafe_code)]
 
 use std::marker::PhantomData;

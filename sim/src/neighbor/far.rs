@@ -15,7 +15,8 @@
 //!
 //! In a dense flow the displacement since the build is spread over a tail: on the shared bed
 //! the fastest particle crosses skin/2 after ≈ 31 steps, the hundredth after ≈ 130, the
-//! thousandth after ≈ 750 (session 8). Checking the few fastest instead of rebuilding costs
+//! thousandth after ≈ 750 (measured 2026-12-16 at 3be6d82 on the Xeon VM:
+//! results/perf/neighbor-list.md). Checking the few fastest instead of rebuilding costs
 //! about one particle's share of a build per far mover and step; the checks since the build
 //! are limited to half a build's worth of particle searches (`PairList::far_budget`), after which the
 //! list is rebuilt as before. The list's contents differ from an every-skin/2 list only in

@@ -1087,7 +1087,7 @@ mod tests {
         brute
     }
 
-    /// Regression for the search's shortcuts (session 12): the cells whose particles all come
+    /// Regression for the search's shortcuts (0765b6b): the cells whose particles all come
     /// before a particle are skipped, which only the spatially sorted slots of a run exercise
     /// (random slots rarely allow it), and the stencil wraps without a division, which an axis
     /// of only two cells tests (there a neighbour cell is met twice). Against brute force, with

@@ -33,7 +33,7 @@ use crate::state::Particles;
 pub const NEAR_LIFE: f64 = 24.0;
 
 /// What a near build costs per listed pair, in pair tests of a step (measured on the shared
-/// bed and the sheared paper cell, session 12).
+/// bed and the sheared paper cell, 2026-12-17 on the Xeon VM: results/perf/neighbor-list.md).
 pub const NEAR_BUILD_COST: f64 = 2.5;
 
 /// Verlet builds the near list stays off for after a life that did not pay.

@@ -21,17 +21,17 @@ use crate::walls::Wall;
 pub const EMBEDDED: [(&str, &str, &str); 4] = [
     (
         "demo",
-        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; about 2 min on 2 cores (measured 123 s)",
+        "split-bottom cell at half size, 60° sector, ~2900 particles, f_o = 0.25 1/s, 1 s of shearing; about 1 min on 2 cores (47 s measured 2026-12-20 on an AMD EPYC Zen 5, 123 s on an Intel Xeon)",
         include_str!("../../scenes/demo.toml"),
     ),
     (
         "paper",
-        "the paper's cell: 90° sector, ~37000 particles, f_o = 0.01 1/s, 50 s of shearing; about 14 h on 2 cores (at 4.5e6 particle-steps/s)",
+        "the paper's cell: 90° sector, ~37000 particles, f_o = 0.01 1/s, 50 s of shearing; about 5.3 h per 50-s branch on 2 cores (380 s of wall per simulated second) after a 14-min preparation (measured 2026-12-20 on an AMD EPYC Zen 5)",
         include_str!("../../scenes/paper.toml"),
     ),
     (
         "sweep",
-        "reduced cell of the friction sweep: half size, 60°, ~2900 particles, f_o = 0.0625 1/s, 8 s of shearing (half a turn); 10.6 min per branch, 96 min for one preparation and nine branches (measured rate)",
+        "reduced cell of the friction sweep: half size, 60°, ~2900 particles, f_o = 0.0625 1/s, 8 s of shearing (half a turn); 11-14 min per 8-s branch on 2 cores (330-420 s per 4-s branch measured 2026-12-14 on an Intel Xeon), 49-s preparation",
         include_str!("../../scenes/sweep.toml"),
     ),
     (
