@@ -18,12 +18,15 @@ const BAND: [(&str, &str, &str, f64); 6] = [
 ];
 
 /// PDF summaries printed per force component, as (suffix of the `pdf::summary` column, label).
-const PDF: [(&str, &str); 5] = [
-    ("all_mean", "mean"),
+/// The mean of the whole set is 1 by the normalisation of f*; those of the compressive and
+/// tensile sets are what the paper's Figs. 7 and 8 compare.
+const PDF: [(&str, &str); 6] = [
     ("all_variance", "variance"),
     ("all_weak_fraction", "weak fraction"),
     ("all_p_head", "P(f* = 0.05)"),
     ("all_tail_slope", "tail slope"),
+    ("compressive_mean", "mean compressive"),
+    ("tensile_mean", "tensile"),
 ];
 
 fn get(row: &[(String, f64)], name: &str) -> f64 {
@@ -78,7 +81,7 @@ pub fn run_summary(res: &RunResult, pdf: Option<&Pdfs>) -> String {
     if let Some(p) = pdf {
         let pr = crate::pdf::summary(p, 0);
         s += &format!(
-            "force PDFs of the band contacts (f* = |f| / <|f_n|> per bin and snapshot; theta_c = {} deg):\n",
+            "force PDFs of the band contacts (f* = force over its mean, docs/analysis.md; theta_c = {} deg):\n",
             p.thetas_deg.first().copied().unwrap_or(f64::NAN)
         );
         for comp in crate::pdf::COMPONENTS {
@@ -93,10 +96,7 @@ pub fn run_summary(res: &RunResult, pdf: Option<&Pdfs>) -> String {
                 parts.push(format!("{label} {}", value_with_error(get(&pr, &name), get(&pr, &format!("{name}_se")))));
             }
             let name = format!("{comp}_compressive_minus_tensile");
-            parts.push(format!(
-                "compressive - tensile {}",
-                value_with_error(get(&pr, &name), get(&pr, &format!("{name}_se")))
-            ));
+            parts.push(format!("difference {}", value_with_error(get(&pr, &name), get(&pr, &format!("{name}_se")))));
             s += &format!("  {comp:<10} {}\n", parts.join(", "));
         }
     }

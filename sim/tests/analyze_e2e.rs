@@ -120,9 +120,18 @@ fn analyze_run_mcap_pdf_as_typed(dir: &Path, demo_log: &Path) {
     for f in ["fields.csv", "fields.parquet", "band.csv", "pdf.csv", "pdf-summary.csv", "fields.txt"] {
         assert!(dir.join("run.analysis").join(f).exists(), "run.analysis/{f} missing");
     }
-    for expect in
-        ["window:", "R_c = ", "W = ", "mu_macro", "F_v", "F_dev", "coordination", "tail slope", "compressive - tensile"]
-    {
+    for expect in [
+        "window:",
+        "R_c = ",
+        "W = ",
+        "mu_macro",
+        "F_v",
+        "F_dev",
+        "coordination",
+        "tail slope",
+        "mean compressive",
+        "difference",
+    ] {
         assert!(stdout.contains(expect), "`{expect}` missing in:\n{stdout}");
     }
     let logs = vec![dir.join("run.mcap")];
