@@ -43,8 +43,8 @@ if [ -z "${SKIP_SIM:-}" ]; then
     t0=$(date +%s)
     if [ -e "$base.mcap" ]; then
       # Interrupted: continue from the last checkpoint of the newest part.
-      last=$(ls "$base".mcap "$base".part*.mcap 2>/dev/null | sort -V | tail -1)
-      k=$(ls "$base".part*.mcap 2>/dev/null | wc -l)
+      last=$(ls "$base".mcap "$base".part*.mcap 2>/dev/null | sort -V | tail -1 || true)
+      k=$(ls "$base".part*.mcap 2>/dev/null | wc -l || true)
       log "mu=$mu: resume $last -> $base.part$((k + 1)).mcap"
       sim resume "$last" --out "$base.part$((k + 1)).mcap"
     else
@@ -75,8 +75,8 @@ if [ -z "${SKIP_SIM:-}" ]; then
     for mu in $mus; do
       base="$runs/mu-$mu"
       [ -e "$base.done" ] && [ ! -e "$base.extend-$EXTEND_S.done" ] || continue
-      last=$(ls "$base".mcap "$base".part*.mcap 2>/dev/null | sort -V | tail -1)
-      k=$(ls "$base".part*.mcap 2>/dev/null | wc -l)
+      last=$(ls "$base".mcap "$base".part*.mcap 2>/dev/null | sort -V | tail -1 || true)
+      k=$(ls "$base".part*.mcap 2>/dev/null | wc -l || true)
       t0=$(date +%s)
       log "mu=$mu: extend $last to $EXTEND_S s of shearing -> $base.part$((k + 1)).mcap"
       sim --from "$last" --set split_bottom.shear_time="$EXTEND_S" --out "$base.part$((k + 1)).mcap"

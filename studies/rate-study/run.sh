@@ -43,14 +43,14 @@ shear_s() { python3 -c "print(round(0.25 / $1, 9))"; }
 
 analyse_branch() {
   local name=$1 dir="$out/runs/$1" logs
-  logs=$(ls "$runs/$name".mcap "$runs/$name".part*.mcap 2>/dev/null | sort -V)
+  logs=$(ls "$runs/$name".mcap "$runs/$name".part*.mcap 2>/dev/null | sort -V || true)
   mkdir -p "$dir"
   # shellcheck disable=SC2086
   analyze fields $logs --pdf --out "$dir" 2> /dev/null > /dev/null
   # shellcheck disable=SC2086
   analyze sweep $logs --out "$dir/sweep" > /dev/null
-  # shellcheck disable=SC2086
-  analyze info $logs > "$dir/info.txt"
+  : > "$dir/info.txt"
+  for l in $logs; do analyze info "$l" >> "$dir/info.txt"; done
   log "$name analysed -> $dir"
 }
 
@@ -71,8 +71,8 @@ if [ -z "${SKIP_SIM:-}" ]; then
     s=$(shear_s "$fo")
     t0=$(date +%s)
     if [ -e "$base.mcap" ]; then
-      last=$(ls "$base".mcap "$base".part*.mcap 2>/dev/null | sort -V | tail -1)
-      k=$(ls "$base".part*.mcap 2>/dev/null | wc -l)
+      last=$(ls "$base".mcap "$base".part*.mcap 2>/dev/null | sort -V | tail -1 || true)
+      k=$(ls "$base".part*.mcap 2>/dev/null | wc -l || true)
       log "$name: resume $last -> $base.part$((k + 1)).mcap"
       sim resume "$last" --out "$base.part$((k + 1)).mcap"
     else
@@ -86,6 +86,11 @@ if [ -z "${SKIP_SIM:-}" ]; then
   running=0
   for pair in $list; do
     [ -e "$runs/mu-${pair%%:*}_fo-${pair##*:}.done" ] && continue
+    # A log that another process has open is a branch being run by another invocation.
+    if fuser -s "$runs/mu-${pair%%:*}_fo-${pair##*:}.mcap" 2> /dev/null; then
+      log "mu-${pair%%:*}_fo-${pair##*:}: its log is open in another process; left to it"
+      continue
+    fi
     if [ "$running" -ge "$jobs" ]; then
       wait -n
       running=$((running - 1))

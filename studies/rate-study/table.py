@@ -78,6 +78,12 @@ def load(out):
             row[col] = float(s[src])
             row[col + "_se"] = float(s[src + "_se"])
         rows.append(row)
+    # The rate table holds the mu_p sheared at more than one rate; branches of the sweep at one
+    # rate only (analysed into the same folder) are left to the friction-sweep tables.
+    rates = {}
+    for r in rows:
+        rates.setdefault(r["mu_p"], set()).add(r["rotation_hz"])
+    rows = [r for r in rows if len(rates[r["mu_p"]]) > 1]
     rows.sort(key=lambda r: (r["mu_p"], -r["rotation_hz"]))
     return rows
 
@@ -111,6 +117,7 @@ def draw(rows, out):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     shown = [o for o in OBSERVABLES if o[0] not in ("inertial_number",)]
     cols = 4
@@ -130,6 +137,8 @@ def draw(rows, out):
             ax.errorbar(x, y, yerr=ye, xerr=xe, marker="o", ms=4, capsize=3, color=colours[k % len(colours)],
                         label=f"μp = {mu:g}")
         ax.set_xscale("log")
+        ax.set_xlim(8e-4, 2e-2)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("inertial number I in the band")
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)
