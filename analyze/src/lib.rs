@@ -19,3 +19,4 @@ pub mod summary;
 pub mod sweep;
 pub mod tables;
 pub mod tensor;
+pub mod vtk;

@@ -230,6 +230,22 @@ enum Command {
         #[arg(long, default_value_t = 6.0)]
         cutaway: f64,
     },
+    /// VTK XML files and .pvd time series for ParaView: per snapshot particles_NNNNNN.vtu (points
+    /// with radius_m, id, kind, velocity, omega, omega_over_Omega, shear_rate_per_s) and
+    /// contacts_NNNNNN.vtu (lines with f_n_N, f_t_N, f_star, sliding), walls.vtp (surfaces with
+    /// rotating), particles.pvd and contacts.pvd (timestep = simulated time). State script:
+    /// viewer-configs/paraview-state.py.
+    Vtk {
+        /// Log(s) of one run.
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Snapshots: first, last, all, or a time range T0:T1 in seconds (inclusive).
+        #[arg(long, default_value = "all", value_parser = clap::value_parser!(Selection))]
+        snapshots: Selection,
+    },
     /// Write particle states or contacts of chosen snapshots to CSV or Parquet (one row per
     /// particle or contact and snapshot; vector columns split into _x, _y, _z with units).
     Export {
@@ -471,6 +487,15 @@ fn real_main() -> anyhow::Result<()> {
                 anyhow::bail!("--cutaway {cutaway}: must be in (0, 360] degrees");
             }
             rerun_command(&logs, &out, snapshots, color, strong, cutaway)?;
+        }
+        Command::Vtk { logs, out, snapshots } => {
+            use std::io::IsTerminal;
+            let opts = shearcell_analyze::vtk::VtkOptions { snapshots, progress: std::io::stderr().is_terminal() };
+            let s = shearcell_analyze::vtk::write_run(&logs, &out, &opts)?;
+            for note in &s.notes {
+                eprintln!("analyze: {note}");
+            }
+            eprintln!("analyze: {}", s.describe(&out));
         }
         Command::Export { log, what, snapshots, out, format } => {
             let format = match format {
