@@ -158,8 +158,9 @@ fn no_springs_are_written_while_frictionless() {
 
 /// Issue 7: the step gives the same bits for any thread count on the split-bottom cell, with
 /// its sector faces, glued particles on the rotating bottom, friction and contacts across the
-/// ranges the force evaluation splits the particles into (one per worker, so 1 to 4 threads
-/// are 1 to 4 different splits, whose cross pairs are evaluated apart and summed in place), and
+/// ranges the force evaluation splits the particles into (one per worker, so 1 to 16 threads
+/// are 1 to 16 different splits, whose cross pairs are evaluated apart and summed in place;
+/// 8 and 16 as on the nodes a cluster campaign runs on, 75 particles a range at 16), and
 /// the same when the steps run fused (`Simulation::steps`).
 #[test]
 fn split_bottom_step_is_bit_identical_for_any_thread_count() {
@@ -201,7 +202,7 @@ fn split_bottom_step_is_bit_identical_for_any_thread_count() {
     let (one, cross1, touching, images, glued) = run(1);
     assert_eq!(cross1, 0, "one range has no cross pairs");
     assert!(touching > 300 && images > 0 && glued > 0, "touching {touching}, across faces {images}, glued {glued}");
-    for threads in [2, 3, 4] {
+    for threads in [2, 3, 4, 8, 16] {
         let (bits, cross, ..) = run(threads);
         assert!(cross > 0, "{threads} threads: the split must have cross pairs for this test to mean anything");
         assert!(bits == one, "{threads} threads differ from one");
