@@ -7,6 +7,8 @@
 # Usage (from the repository root):
 #   studies/friction-sweep/run.sh                 # all nine values, the preset's 8 s of shearing
 #   SHEAR_S=4 studies/friction-sweep/run.sh       # shorter branches
+#   RATE_HZ=0.025 SHEAR_S=10 studies/friction-sweep/run.sh   # another f_o (here a quarter turn
+#                                                 # at 0.025 1/s, results/friction-sweep/)
 #   MUS="0 0.5" studies/friction-sweep/run.sh     # a subset
 #   EXTEND_S=8 studies/friction-sweep/run.sh      # continue finished branches to 8 s of shearing
 #                                                 # (a further part log each; analysis joins them)
@@ -20,6 +22,9 @@ root=$(git rev-parse --show-toplevel)
 cd "$root"
 runs=${RUNS:-runs/friction-sweep}
 shear_s=${SHEAR_S:-8}
+# f_o [1/s] of the branches (default: the preset's 0.0625).
+rate_set=()
+if [ -n "${RATE_HZ:-}" ]; then rate_set=(--set split_bottom.rotation_hz="$RATE_HZ"); fi
 mus=${MUS:-"0 1.0 0.1 0.01 0.5 0.02 0.2 0.005 0.05"}
 jobs=${JOBS:-1}
 threads=${THREADS:-$(( $(nproc) / jobs > 0 ? $(nproc) / jobs : 1 ))}
@@ -48,9 +53,9 @@ if [ -z "${SKIP_SIM:-}" ]; then
       log "mu=$mu: resume $last -> $base.part$((k + 1)).mcap"
       sim resume "$last" --out "$base.part$((k + 1)).mcap"
     else
-      log "mu=$mu: branch, $shear_s s of shearing ($threads threads)"
+      log "mu=$mu: branch, $shear_s s of shearing${RATE_HZ:+ at f_o = $RATE_HZ 1/s} ($threads threads)"
       sim --from "$runs/prepared.mcap" --set contact.mu="$mu" --set split_bottom.shear_time="$shear_s" \
-        --out "$base.mcap"
+        "${rate_set[@]}" --out "$base.mcap"
     fi
     touch "$base.done"
     log "mu=$mu done in $(( $(date +%s) - t0 )) s"
