@@ -334,24 +334,66 @@ pub fn for_each_snapshot(
     Ok(())
 }
 
+/// A spinner on stderr while a pass of unknown length runs (`show`: stderr is a terminal;
+/// otherwise hidden, and nothing is printed).
+pub fn progress_spinner(show: bool, message: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let spinner = indicatif::ProgressBar::new_spinner();
+    spinner.set_message(message.to_string());
+    spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+    spinner
+}
+
+/// A bar on stderr over the `len` snapshots of a pass, labelled `what` (`show`: stderr is a
+/// terminal; otherwise hidden, and nothing is printed).
+pub fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    let style = indicatif::ProgressStyle::with_template(
+        "{prefix} [{bar:30}] {pos}/{len} snapshots, elapsed {elapsed_precise}, left {eta_precise}",
+    )
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_prefix(what.to_string());
+    bar
+}
+
 /// The whole analysis of one run.
 pub fn analyze_run(logs: &[PathBuf], opts: &Options) -> anyhow::Result<RunResult> {
+    analyze_run_progress(logs, opts, false)
+}
+
+/// [`analyze_run`], with a spinner over the first pass and a bar over the snapshots of the
+/// second on stderr where `progress` is set (the `analyze` command sets it when stderr is a
+/// terminal). The result is the same.
+pub fn analyze_run_progress(logs: &[PathBuf], opts: &Options, progress: bool) -> anyhow::Result<RunResult> {
     if opts.blocks == 0 {
         bail!("--blocks must be at least 1");
     }
-    let index = index_run(logs)?;
+    let spinner = progress_spinner(progress, "fields: pass 1 of 2, reading the events and snapshot times");
+    let index = index_run(logs);
+    spinner.finish_and_clear();
+    let index = index?;
     let window = choose_window(&index, opts)?;
     let (grid, params, criterion, statics) = setup(&index, opts)?;
     let nb = opts.blocks.min(window.snapshots);
     let mut sums = vec![vec![BinSums::default(); grid.len()]; nb];
     let mut counts = vec![0usize; nb];
     let mut contacts_read = 0u64;
-    for_each_snapshot(&index, &window, nb, |b, s, c| {
+    let bar = progress_bar(progress, window.snapshots as u64, "fields: pass 2 of 2");
+    let pass = for_each_snapshot(&index, &window, nb, |b, s, c| {
         add_particles(&grid, &statics, s, &mut sums[b]).map_err(anyhow::Error::msg)?;
         contacts_read += add_contacts(&grid, &statics, c, &mut sums[b]).map_err(anyhow::Error::msg)? as u64;
         counts[b] += 1;
+        bar.inc(1);
         Ok(())
-    })?;
+    });
+    bar.finish_and_clear();
+    pass?;
     let mut total = vec![BinSums::default(); grid.len()];
     for block in &sums {
         for (t, s) in total.iter_mut().zip(block) {

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use shearcell_analyze::analysis::{Options, analyze_run};
+use shearcell_analyze::analysis::{Options, analyze_run_progress};
 use shearcell_analyze::export::{Format, Selection, What, export};
 use shearcell_analyze::{sweep, tables};
 
@@ -280,7 +280,8 @@ fn rerun_command(
         ColorArg::Omega => ColorBy::Omega,
         ColorArg::ShearRate => ColorBy::ShearRate,
     };
-    let opts = RerunOptions { snapshots, color, strong_threshold: strong, cutaway_deg: cutaway };
+    let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let opts = RerunOptions { snapshots, color, strong_threshold: strong, cutaway_deg: cutaway, progress };
     let s = write_recording(logs, out, &opts)?;
     eprintln!(
         "analyze: wrote {} ({} snapshots, {} particle points, {} strong-force segments)",
@@ -331,8 +332,10 @@ fn fields_command(
     analysis: &AnalysisArgs,
 ) -> anyhow::Result<(shearcell_analyze::analysis::RunResult, Option<shearcell_analyze::pdf::Pdfs>)> {
     let opts = analysis.options()?;
+    // Progress bars over the passes on a terminal; nothing on a captured stderr.
+    let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let t0 = std::time::Instant::now();
-    let res = analyze_run(logs, &opts)?;
+    let res = analyze_run_progress(logs, &opts, progress)?;
     let secs = t0.elapsed().as_secs_f64();
     let mut fields = tables::fields_frame(&res)?;
     let mut band = tables::band_frame(&res)?;
@@ -340,7 +343,7 @@ fn fields_command(
     tables::write_both(&mut band, out, "band")?;
     let mut text = tables::describe(&res);
     let pdfs = if pdf {
-        let p = shearcell_analyze::pdf::compute(&res, &opts, &thetas(analysis.theta_c))?;
+        let p = shearcell_analyze::pdf::compute_progress(&res, &opts, &thetas(analysis.theta_c), progress)?;
         tables::write_both(&mut tables::pdf_frame(&p)?, out, "pdf")?;
         tables::write_both(&mut tables::pdf_summary_frame(&p)?, out, "pdf-summary")?;
         text += &format!("pdf: {} band contacts (theta_c = {} deg)\n", p.window[0][0][0].n, analysis.theta_c);

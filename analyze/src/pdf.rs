@@ -17,7 +17,7 @@
 //!   `TAIL_TO`] (bins with ≥ 5 counts); standard errors from the blocks.
 
 use crate::analysis::Options;
-use crate::analysis::{RunResult, for_each_snapshot, setup};
+use crate::analysis::{RunResult, for_each_snapshot, progress_bar, setup};
 use crate::cg::{contact_items, mean_normal_force};
 use crate::steady::block_se;
 use crate::tensor::{dot, to_cylindrical};
@@ -136,13 +136,20 @@ pub struct Pdfs {
 
 /// Third pass over the window: the band contacts into the histograms.
 pub fn compute(res: &RunResult, opts: &Options, thetas_deg: &[f64]) -> anyhow::Result<Pdfs> {
+    compute_progress(res, opts, thetas_deg, false)
+}
+
+/// [`compute`], with a bar over the snapshots of the pass on stderr where `progress` is set
+/// (the `analyze` command sets it when stderr is a terminal). The result is the same.
+pub fn compute_progress(res: &RunResult, opts: &Options, thetas_deg: &[f64], progress: bool) -> anyhow::Result<Pdfs> {
     let (grid, _, _, statics) = setup(&res.index, opts)?;
+    let bar = progress_bar(progress, res.window.snapshots as u64, "pdf: pass 3");
     let nb = res.blocks.len().max(1);
     let mut blocks: Vec<Vec<PdfSet>> = (0..nb).map(|_| thetas_deg.iter().map(|_| empty_set()).collect()).collect();
     let cos: Vec<f64> = thetas_deg.iter().map(|t| t.to_radians().cos()).collect();
     let window = res.window;
     let frictional = res.index.mu > 0.0;
-    for_each_snapshot(&res.index, &window, nb, |b, _states, contacts| {
+    let pass = for_each_snapshot(&res.index, &window, nb, |b, _states, contacts| {
         let items = contact_items(&grid, &statics, contacts).map_err(anyhow::Error::msg)?;
         let (mean_n, _) = mean_normal_force(&grid, &items);
         // Mean |f_t| per bin, as for |f_n|.
@@ -182,8 +189,11 @@ pub fn compute(res: &RunResult, opts: &Options, thetas_deg: &[f64]) -> anyhow::R
                 }
             }
         }
+        bar.inc(1);
         Ok(())
-    })?;
+    });
+    bar.finish_and_clear();
+    pass?;
     let mut total: Vec<PdfSet> = thetas_deg.iter().map(|_| empty_set()).collect();
     for block in &blocks {
         for (t, set) in block.iter().enumerate() {

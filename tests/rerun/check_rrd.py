@@ -1,7 +1,8 @@
 """Checks an `analyze rerun` recording with the official Rerun CLI (rerun-sdk 0.36.3):
 `rerun rrd verify` must pass, and `rerun rrd print` must list every entity path of
 viewer-configs/entity-paths.txt, the dynamic ones with one row per snapshot, the static ones
-(walls, maps) with one row, and the embedded blueprint.
+(walls, maps) with one row, and the embedded blueprint with the cameras of its three 3D views
+and its time panel's play state.
 
 Usage: check_rrd.py RERUN_CLI RECORDING SNAPSHOTS
 """
@@ -29,10 +30,17 @@ def main() -> int:
             bad.append(f"{p}: {rows.get(p)} rows, expected {want}")
     if "Blueprint" not in out or "viewport" not in out:
         bad.append("no embedded blueprint")
+    # The cameras of the three 3D views, and a time panel that follows the data (the viewer
+    # opens at the last snapshot, not before the band formed).
+    eyes = len(re.findall(r"^Chunk\(\S+\) with 1 rows .* - /view/\S+/EyeControls3D - ", out, re.M))
+    if eyes != 3:
+        bad.append(f"{eyes} 3D views with a camera in the blueprint, expected 3")
+    if not re.search(r"- /time_panel - data columns: \[[^\]]*TimePanelBlueprint:play_state", out):
+        bad.append("no time panel play state in the blueprint")
     if bad:
         print("recording check failed:\n  " + "\n  ".join(bad))
         return 1
-    print(f"{rrd}: verified; {len(paths)} entity paths with the expected rows ({snapshots} snapshots), blueprint embedded")
+    print(f"{rrd}: verified; {len(paths)} entity paths with the expected rows ({snapshots} snapshots), blueprint embedded (3 cameras, time panel)")
     return 0
 
 
