@@ -6,6 +6,8 @@ studies/rate-study/run.sh; no log is needed) and writes
   OUT/rate-table.csv, OUT/rate-table.parquet   one row per (mu_p, f_o), every value with `_se`
   OUT/rate-table.md                             the same as a Markdown table (value ± error)
   OUT/rate-vs-inertial-number.png, .svg        each observable against I, one curve per mu_p
+  OUT/rate-moves.md                             per mu_p and observable, the change between the
+                                                two slowest rates and that change over its error
 Errors are the block standard errors of the analysis (5 blocks of the steady window).
 
 Usage: runs/venv/bin/python studies/rate-study/table.py results/rate-study
@@ -112,6 +114,34 @@ def write_tables(rows, out):
     (out / "rate-table.md").write_text("\n".join(lines) + "\n")
 
 
+def write_moves(rows, out):
+    """The change of each observable between the two slowest rates of each mu_p, over the error
+    of the difference (the two block errors added in quadrature)."""
+    lines = []
+    mus = sorted({r["mu_p"] for r in rows})
+    shown = [o for o in OBSERVABLES if o[0] not in ("gamma_dot_per_s",)]
+    for mu in mus:
+        pts = sorted((r for r in rows if r["mu_p"] == mu), key=lambda r: r["rotation_hz"])
+        if len(pts) < 2:
+            continue
+        slow, next_ = pts[0], pts[1]
+        if not lines:
+            lines.append(f"Change from f_o = {next_['rotation_hz']:g} to {slow['rotation_hz']:g} 1/s "
+                         "(value at the slower rate minus the faster), and that change over its error "
+                         "(block errors in quadrature); |Δ/σ| > 2 in bold.\n")
+            lines.append("| μ_p | " + " | ".join(label for _, _, label in shown) + " |")
+            lines.append("|" + " --- |" * (len(shown) + 1))
+        cells = [f"{mu:g}"]
+        for col, _, _ in shown:
+            d = slow[col] - next_[col]
+            sig = math.hypot(slow[col + "_se"], next_[col + "_se"])
+            z = d / sig if sig > 0 else math.nan
+            txt = f"{d:+.4g} ({z:+.1f}σ)" if math.isfinite(d) else "n/a"
+            cells.append(f"**{txt}**" if math.isfinite(z) and abs(z) > 2 else txt)
+        lines.append("| " + " | ".join(cells) + " |")
+    (out / "rate-moves.md").write_text("\n".join(lines) + "\n")
+
+
 def draw(rows, out):
     import matplotlib
 
@@ -162,6 +192,7 @@ def main():
     if not rows:
         sys.exit(f"{out}/runs: no analysed branch (mu-M_fo-F/sweep/sweep.csv) found")
     write_tables(rows, out)
+    write_moves(rows, out)
     draw(rows, out)
     print(f"{len(rows)} rows -> {out}/rate-table.csv, .parquet, .md, rate-vs-inertial-number.png/.svg")
 
