@@ -76,7 +76,7 @@ if [ -z "${SKIP_SIM:-}" ]; then
       log "$name: resume $last -> $base.part$((k + 1)).mcap"
       sim resume "$last" --out "$base.part$((k + 1)).mcap"
     else
-      log "$name: branch, f_o = $fo 1/s, $s s of shearing ($threads threads, $(git rev-parse --short HEAD))"
+      log "$name: branch, f_o = $fo 1/s, $s s of shearing ($threads threads, $(./target/release/sim --version))"
       sim --from "$runs/prepared.mcap" --set contact.mu="$mu" --set split_bottom.rotation_hz="$fo" \
         --set split_bottom.shear_time="$s" --out "$base.mcap"
     fi
