@@ -27,6 +27,7 @@ use shearcell_proto::LONG_VERSION;
 ///   analyze sweep runs/mu-*.mcap --out sweep/       one row per friction coefficient
 ///   analyze figures runs/mu-*.mcap --out figures/   Figs. 2-8 and omega/Omega maps (PNG, SVG)
 ///   analyze rerun run.mcap --out run.rrd            3D recording (build with --features rerun)
+///   analyze vtk run.mcap --out vtk/                 VTK files and .pvd series for ParaView
 #[derive(Debug, Parser)]
 #[command(name = "analyze", version = LONG_VERSION, long_version = LONG_VERSION, verbatim_doc_comment)]
 #[command(args_conflicts_with_subcommands = true, subcommand_value_name = "COMMAND")]
@@ -194,8 +195,9 @@ enum Command {
     },
     /// The paper's figures from the logs of a sweep (or of one run): PNG and SVG of Figs. 2-8
     /// (sub-network deviators against p, s_D and F_dev against mu_p, force PDFs overall and
-    /// along the strain-rate eigendirections, log-linear insets) and an omega/Omega map of the
-    /// (r, z) bins for every mu_p. Text uses the bundled DejaVu Sans (no system fonts).
+    /// along the strain-rate eigendirections, each linear beside log-linear), an omega/Omega map
+    /// of the (r, z) bins and a view of the particles (from above, an (r, z) slice) for every
+    /// mu_p. Text uses the bundled DejaVu Sans (no system fonts).
     Figures {
         /// Logs (grouped into runs by (mu_p, dt) as for `sweep`).
         #[arg(required = true)]
@@ -371,7 +373,7 @@ fn real_main() -> anyhow::Result<()> {
         let Some(first) = logs.first() else {
             anyhow::bail!(
                 "no log given: `analyze LOG... [--pdf] [--out DIR]` analyses one run, or name a \
-                 subcommand (info, export, fields, sweep, figures, rerun); see `analyze --help`"
+                 subcommand (info, export, fields, sweep, figures, rerun, vtk); see `analyze --help`"
             );
         };
         let out = out.unwrap_or_else(|| default_out(first));
