@@ -111,8 +111,9 @@ pub fn scene_mu(scene: &v1::Scene) -> f64 {
     }
 }
 
-/// Pass 1 over the logs of one run (given in any order; sorted by the time they start from).
-pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
+/// The logs of one run (a log and its `sim resume` continuations, given in any order) with
+/// their scenes, sorted by the checkpoint time each starts from; at least one.
+pub fn run_parts(logs: &[PathBuf]) -> anyhow::Result<Vec<(f64, PathBuf, v1::Scene)>> {
     if logs.is_empty() {
         bail!("no log given");
     }
@@ -125,6 +126,12 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
         scenes.push((s.parent_checkpoint_time_s, log.clone(), s));
     }
     scenes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(scenes)
+}
+
+/// Pass 1 over the logs of one run (given in any order; sorted by the time they start from).
+pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
+    let scenes = run_parts(logs)?;
     let scene = scenes[0].2.clone();
     let mu = scene_mu(&scene);
     for (_, log, s) in &scenes {

@@ -510,18 +510,7 @@ struct Scan {
 }
 
 fn scan(logs: &[PathBuf]) -> anyhow::Result<Scan> {
-    if logs.is_empty() {
-        bail!("no log given");
-    }
-    let mut scenes = Vec::new();
-    for log in logs {
-        let mut r = LogReader::open(log)?.with_topics(&[Topic::Scene]);
-        let m =
-            r.next_message()?.with_context(|| format!("{}: no /scene message: not a shearcell log", log.display()))?;
-        let s: v1::Scene = r.decode(&m)?;
-        scenes.push((s.parent_checkpoint_time_s, log.clone(), s));
-    }
-    scenes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let scenes = crate::analysis::run_parts(logs)?;
     let scene = scenes[0].2.clone();
     let logs: Vec<PathBuf> = scenes.into_iter().map(|(_, l, _)| l).collect();
     let (mut particles, mut contacts) = (Vec::new(), Vec::new());
