@@ -146,7 +146,7 @@ fn v3(packed: &[f64], k: usize) -> Vec3 {
     [packed[3 * k], packed[3 * k + 1], packed[3 * k + 2]]
 }
 
-fn check_len(what: &str, field: &str, packed: &[f64], n: usize) -> Result<(), String> {
+pub fn check_len(what: &str, field: &str, packed: &[f64], n: usize) -> Result<(), String> {
     if packed.len() == 3 * n {
         Ok(())
     } else {
@@ -233,7 +233,9 @@ pub struct ContactItem {
 }
 
 /// Decodes the contacts of a snapshot into `ContactItem`s (checks the arrays and the ids).
-pub fn contact_items(grid: &Grid, statics: &Statics, c: &v1::Contacts) -> Result<Vec<ContactItem>, String> {
+/// Checks that every per-contact array of a contact snapshot holds one entry (or one vector)
+/// per contact; the error names the snapshot and the array.
+pub fn check_contact_arrays(c: &v1::Contacts) -> Result<(), String> {
     let n = c.particle_i.len();
     let what = format!("contact snapshot at t = {} s", c.time_s);
     for (field, packed) in [
@@ -248,6 +250,13 @@ pub fn contact_items(grid: &Grid, statics: &Statics, c: &v1::Contacts) -> Result
     if c.partner.len() != n || c.partner_kind.len() != n || c.overlap_m.len() != n {
         return Err(format!("{what}: partner, partner_kind and overlap_m must hold {n} entries"));
     }
+    Ok(())
+}
+
+pub fn contact_items(grid: &Grid, statics: &Statics, c: &v1::Contacts) -> Result<Vec<ContactItem>, String> {
+    check_contact_arrays(c)?;
+    let n = c.particle_i.len();
+    let what = format!("contact snapshot at t = {} s", c.time_s);
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         let i = statics.check(c.particle_i[k], &what)?;

@@ -594,10 +594,7 @@ pub fn fixed_particles(scene: &v1::Scene) -> Result<HashSet<u32>, String> {
 }
 
 fn check3(what: &str, field: &str, packed: &[f64], n: usize) -> anyhow::Result<()> {
-    if packed.len() != 3 * n {
-        bail!("{what}: `{field}` holds {} values for {n} entries (expected {})", packed.len(), 3 * n);
-    }
-    Ok(())
+    crate::cg::check_len(what, field, packed, n).map_err(anyhow::Error::msg)
 }
 
 /// Per-run constants the snapshot writers share.
@@ -672,17 +669,9 @@ fn particles_piece(ctx: &RunConsts, s: &v1::ParticleStates, w: &mut impl Write) 
 fn contacts_piece(ctx: &RunConsts, c: &v1::Contacts, w: &mut impl Write) -> anyhow::Result<()> {
     let n = c.particle_i.len();
     let what = format!("contact snapshot at t = {} s", c.time_s);
-    for (field, packed) in [
-        ("normal", &c.normal),
-        ("contact_point_m", &c.contact_point_m),
-        ("branch_m", &c.branch_m),
-        ("force_normal_n", &c.force_normal_n),
-        ("force_tangential_n", &c.force_tangential_n),
-    ] {
-        check3(&what, field, packed, n)?;
-    }
-    if c.partner.len() != n || c.partner_kind.len() != n || c.overlap_m.len() != n || c.sliding.len() != n {
-        bail!("{what}: partner, partner_kind, overlap_m and sliding must hold {n} entries");
+    crate::cg::check_contact_arrays(c).map_err(anyhow::Error::msg)?;
+    if c.sliding.len() != n {
+        bail!("{what}: sliding must hold {n} entries");
     }
     let norm = |p: &[f64], k: usize| (p[3 * k].powi(2) + p[3 * k + 1].powi(2) + p[3 * k + 2].powi(2)).sqrt();
     let mut points = Vec::with_capacity(6 * n);
