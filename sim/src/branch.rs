@@ -33,21 +33,24 @@ pub struct Parent {
     /// branch or resume of a branch applies them before its own, so a chain of runs keeps
     /// them (the stored scene TOML is the unchanged base).
     pub changes: Vec<String>,
+    /// The parent's last run was a `--prepare-only` run (its run-started event says so): a
+    /// resume of it stops when the preparation ends, as the run itself would have.
+    pub prepare_only: bool,
 }
 
 /// Reads the scene and the last checkpoint of `path` (a cut-off log is fine).
 pub fn read_parent(path: &Path) -> Result<Parent, BranchError> {
     let mut reader = LogReader::open(path)?.with_topics(&[Topic::Scene, Topic::Checkpoint, Topic::Events]);
-    let (mut scene, mut checkpoint, mut changes) = (None, None, Vec::new());
+    let (mut scene, mut checkpoint, mut changes, mut prepare_only) = (None, None, Vec::new(), false);
     while let Some(m) = reader.next_message()? {
         match m.topic {
             Topic::Scene => scene = Some(reader.decode::<v1::Scene>(&m)?),
             Topic::Checkpoint => checkpoint = Some(m),
-            Topic::Events => {
-                if let Some(v1::event::Kind::ParameterChanged(c)) = reader.decode::<v1::Event>(&m)?.kind {
-                    changes.push(format!("{}={}", c.path, c.new_value));
-                }
-            }
+            Topic::Events => match reader.decode::<v1::Event>(&m)?.kind {
+                Some(v1::event::Kind::ParameterChanged(c)) => changes.push(format!("{}={}", c.path, c.new_value)),
+                Some(v1::event::Kind::RunStarted(r)) => prepare_only = r.prepare_only,
+                _ => {}
+            },
             _ => {}
         }
     }
@@ -55,7 +58,7 @@ pub fn read_parent(path: &Path) -> Result<Parent, BranchError> {
     let scene = scene.ok_or_else(|| log_err("no /scene message: not a shearcell log"))?;
     let checkpoint = checkpoint.ok_or_else(|| log_err("no checkpoint to branch from"))?;
     let checkpoint = reader.decode::<v1::Checkpoint>(&checkpoint)?;
-    Ok(Parent { path: path.to_owned(), scene, checkpoint, changes })
+    Ok(Parent { path: path.to_owned(), scene, checkpoint, changes, prepare_only })
 }
 
 /// The parent's scene, parsed again from its stored TOML. Relative particle files resolve

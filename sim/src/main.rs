@@ -80,6 +80,9 @@ struct RunArgs {
     /// Stop as blown up when an overlap exceeds this fraction of the smaller radius.
     #[arg(long, value_name = "FRACTION", default_value_t = DEFAULT_MAX_OVERLAP)]
     max_overlap: f64,
+    /// Set by `sim resume`: a `--prepare-only` parent is continued as one.
+    #[arg(skip)]
+    resume: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -156,6 +159,16 @@ enum Command {
         #[arg(long, value_name = "N")]
         threads: Option<usize>,
     },
+    /// Print the last checkpoint of each log: its state digest (a 64-bit FNV-1a hash of every
+    /// position, velocity and spin bit in particle-id order, as `sim bench` prints it), time
+    /// and step. Equal digests mean bit-identical states; for checking that a resumed,
+    /// requeued or re-run branch ended where another did. Fails (exit 2) on a log without a
+    /// checkpoint.
+    Digest {
+        /// Logs (a log cut off by a crash is fine: its last complete checkpoint counts).
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+    },
 }
 
 fn load(scene: Option<&PathBuf>, preset: Option<&str>) -> anyhow::Result<SceneSpec> {
@@ -227,7 +240,9 @@ fn real_main() -> anyhow::Result<ExitCode> {
             quiet,
             prepare_only: false,
             max_overlap: DEFAULT_MAX_OVERLAP,
+            resume: true,
         }),
+        Some(Command::Digest { logs }) => digest(&logs),
         None => run_scene(cli.run),
     }
 }
@@ -246,6 +261,8 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         Some(path) => Some(branch::read_parent(path)?),
         None => None,
     };
+    // A resume continues what its parent did: a preparation stops where it ends.
+    let prepare_only = args.prepare_only || (args.resume && parent.as_ref().is_some_and(|p| p.prepare_only));
     let mut spec = match &parent {
         Some(p) => branch::parent_spec(p)?,
         None => load(args.scene.as_ref(), args.preset.as_deref())?,
@@ -290,10 +307,12 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         sink.event(&shearcell_proto::v1::Event { time_s: sim.time, step: sim.step, kind: Some(kind) })?;
     }
     let stop = Arc::new(AtomicBool::new(false));
+    // A second Ctrl-C while the first is being handled exits at once (the log stays readable
+    // up to its last complete chunk). SIGTERM never does: batch systems send it more than once
+    // (Slurm signals the job script and every process of the job, and the script forwards its
+    // own), and each must still end in a checkpoint.
+    signal_hook::flag::register_conditional_shutdown(signal_hook::consts::SIGINT, 130, Arc::clone(&stop))?;
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        // A second signal while the first is being handled exits at once (the log stays
-        // readable up to its last complete chunk).
-        signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&stop))?;
         signal_hook::flag::register(sig, Arc::clone(&stop))?;
     }
     // Exceeding a file-size limit must be a write error (reported, log valid up to its last
@@ -308,6 +327,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         phase: spec.name.clone(),
         threads: rayon::current_num_threads() as u32,
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        prepare_only,
     };
     eprintln!(
         "sim: {} ({} particles, dt = {:.3e} s, {} steps) -> {}",
@@ -318,9 +338,9 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         out.display()
     );
     let end = match &spec.split_bottom {
-        Some(sb) => run_split_bottom(&mut sim, &mut sink, schedule, &opts, sb, spec.contact.mu, args.prepare_only)?,
+        Some(sb) => run_split_bottom(&mut sim, &mut sink, schedule, &opts, sb, spec.contact.mu, prepare_only)?,
         None => {
-            if args.prepare_only {
+            if prepare_only {
                 bail!("--prepare-only needs a split-bottom scene (this one has no preparation phase)");
             }
             run(&mut sim, &mut sink, schedule, &opts)?
@@ -351,6 +371,17 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         shearcell_proto::v1::StopReason::Signal => ExitCode::from(130),
         _ => ExitCode::from(3),
     })
+}
+
+/// `sim digest`: one line per log, `DIGEST t = T s step = S PATH`.
+fn digest(logs: &[PathBuf]) -> anyhow::Result<ExitCode> {
+    for log in logs {
+        let parent = branch::read_parent(log)?;
+        let ck = &parent.checkpoint;
+        let d = snapshot::checkpoint_digest(ck).map_err(|e| anyhow::anyhow!("{}: {e}", log.display()))?;
+        println!("{d:016x}  t = {:.9} s  step = {}  {}", ck.time_s, ck.step, log.display());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// What `sim bench` times (the options of `Command::Bench`).

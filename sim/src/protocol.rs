@@ -84,6 +84,11 @@ pub fn run_split_bottom(
             return runner.finish(sim, sink, schedule, StageEnd { reason: v1::StopReason::EndTime, detail });
         }
     }
+    if sim.phase == PREPARED && prepare_only {
+        // A resume of a finished `--prepare-only` run: nothing is left to do.
+        let detail = format!("already prepared at t = {:.4} s", sim.time);
+        return runner.finish(sim, sink, schedule, StageEnd { reason: v1::StopReason::EndTime, detail });
+    }
     if sim.phase == PREPARED {
         sim.set_friction(mu_shear);
         write_event(sim, sink, v1::event::Kind::FrictionSwitchedOn(v1::FrictionSwitchedOn { mu: mu_shear }))?;

@@ -72,6 +72,9 @@ pub struct RunOptions {
     /// Threads, for the run-started event.
     pub threads: u32,
     pub command_line: String,
+    /// Split-bottom runs: stop when the preparation ends (recorded in the run-started event,
+    /// so that `sim resume` of the log stops there too).
+    pub prepare_only: bool,
 }
 
 /// How a run ended.
@@ -164,6 +167,7 @@ impl Runner {
             v1::event::Kind::RunStarted(v1::RunStarted {
                 threads: opts.threads,
                 command_line: opts.command_line.clone(),
+                prepare_only: opts.prepare_only,
             }),
         ))?;
         sim.ensure_forces();

@@ -34,6 +34,16 @@ fn unpack(field: &str, xs: &[f64], n: usize) -> Result<Vec<DVec3>, String> {
     Ok(xs.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect())
 }
 
+/// The state digest of a checkpoint ([`crate::state::state_digest`]): equal to the digest of
+/// the simulation it was taken of, whatever the storage order.
+pub fn checkpoint_digest(ck: &v1::Checkpoint) -> Result<u64, String> {
+    let n = ck.id.len();
+    let pos = unpack("position_m", &ck.position_m, n)?;
+    let vel = unpack("velocity_m_per_s", &ck.velocity_m_per_s, n)?;
+    let omega = unpack("angular_velocity_rad_per_s", &ck.angular_velocity_rad_per_s, n)?;
+    Ok(crate::state::state_digest(&ck.id, &pos, &vel, &omega))
+}
+
 fn wall_message(w: &Wall) -> v1::Wall {
     let mut m = v1::Wall { name: w.name.clone(), ..Default::default() };
     match w.shape {

@@ -106,19 +106,7 @@ impl Particles {
     /// A 64-bit FNV-1a digest of every position, velocity and spin bit, in id order: equal
     /// digests mean (up to hash collisions) bit-identical states, whatever the storage order.
     pub fn digest(&self) -> u64 {
-        let mut slots: Vec<usize> = (0..self.len()).collect();
-        slots.sort_unstable_by_key(|&s| self.id[s]);
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for s in slots {
-            for v in [self.pos[s], self.vel[s], self.omega[s]] {
-                for x in v.to_array() {
-                    for byte in x.to_bits().to_le_bytes() {
-                        h = (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3);
-                    }
-                }
-            }
-        }
-        h
+        state_digest(&self.id, &self.pos, &self.vel, &self.omega)
     }
 
     pub fn radius_max(&self) -> f64 {
@@ -149,4 +137,23 @@ impl Particles {
     pub fn momentum(&self) -> DVec3 {
         (0..self.len()).filter(|&i| self.kind[i] == Kind::Free).map(|i| self.mass[i] * self.vel[i]).sum()
     }
+}
+
+/// The digest of [`Particles::digest`] over arrays in any storage order (slot k holds particle
+/// `id[k]`): 64-bit FNV-1a of the bits of position, velocity and spin, particle by particle in
+/// id order. `sim digest` takes it of a checkpoint, `sim bench` of its final state.
+pub fn state_digest(id: &[u32], pos: &[DVec3], vel: &[DVec3], omega: &[DVec3]) -> u64 {
+    let mut slots: Vec<usize> = (0..id.len()).collect();
+    slots.sort_unstable_by_key(|&s| id[s]);
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for s in slots {
+        for v in [pos[s], vel[s], omega[s]] {
+            for x in v.to_array() {
+                for byte in x.to_bits().to_le_bytes() {
+                    h = (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3);
+                }
+            }
+        }
+    }
+    h
 }

@@ -246,3 +246,154 @@ fn set_on_a_running_checkpoint_changes_friction_and_rotation() {
     assert!(!omegas.is_empty() && omegas.iter().all(|w| *w == tau * 0.1), "{:?}", slower.wall_omega_rad_per_s);
     assert_eq!(slower.mu, 0.2);
 }
+
+/// The first field of `sim digest LOG`: the state digest of the log's last checkpoint.
+fn digest_of(log: &Path) -> String {
+    let o = sim().arg("digest").arg(log).output().unwrap();
+    assert!(o.status.success(), "sim digest {}: {}", log.display(), String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap().split_whitespace().next().unwrap().to_owned()
+}
+
+fn kinds_of_events(log: &Path) -> Vec<String> {
+    let mut r = LogReader::open(log).unwrap().with_topics(&[Topic::Events]);
+    let mut out = Vec::new();
+    while let Some(m) = r.next_message().unwrap() {
+        let e: v1::Event = r.decode(&m).unwrap();
+        let name = match e.kind {
+            Some(v1::event::Kind::PreparationFinished(_)) => "prepared",
+            Some(v1::event::Kind::RotationStarted(_)) => "rotation",
+            Some(v1::event::Kind::FrictionSwitchedOn(_)) => "friction",
+            _ => continue,
+        };
+        out.push(name.to_owned());
+    }
+    out
+}
+
+/// Regression: `sim resume` of a `--prepare-only` run cut off while settling went on past the
+/// preparation and sheared the cell (the resume did not know the run was a preparation), so a
+/// campaign's preparation job, requeued after a time-limit signal, would have ended sheared.
+/// The run-started event now records `prepare_only` and a resume of such a log stops where the
+/// preparation ends, bit for bit where the uninterrupted preparation ends; a resume of a
+/// finished preparation does nothing.
+#[test]
+fn resume_of_an_interrupted_preparation_stops_at_the_prepared_state() {
+    let dir = tempfile::tempdir().unwrap();
+    // The tiny cell with a preparation long enough (0.8 s of settling) to be interrupted.
+    let tiny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/scenes/tiny-split-bottom.toml");
+    let text = std::fs::read_to_string(tiny).unwrap();
+    let text = text
+        .replace("settle_max = 0.15", "settle_max = 0.8")
+        .replace("settle_ke_ratio = 1e-2", "settle_ke_ratio = 1e-12");
+    let scene = dir.path().join("slow-settling.toml");
+    std::fs::write(&scene, text).unwrap();
+    let p = |name: &str| dir.path().join(name);
+    let prepare = |out: &Path| {
+        let mut c = sim();
+        c.args(["--scene", scene.to_str().unwrap(), "--prepare-only", "--threads", "1", "--quiet", "--out"]).arg(out);
+        c
+    };
+    let o = prepare(&p("straight.mcap")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(last_checkpoint(&p("straight.mcap")).unwrap().phase, "prepared");
+    // Interrupted by SIGTERM (as a batch system's time-limit signal), then resumed.
+    let mut child = prepare(&p("cut.mcap")).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(400));
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    assert_eq!(child.wait().unwrap().code(), Some(130), "the preparation must still be running after 0.4 s");
+    assert_eq!(last_checkpoint(&p("cut.mcap")).unwrap().phase, "prepare");
+    let o = sim()
+        .args(["resume", p("cut.mcap").to_str().unwrap(), "--quiet", "--out"])
+        .arg(p("resumed.mcap"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(last_checkpoint(&p("resumed.mcap")).unwrap().phase, "prepared");
+    assert_eq!(kinds_of_events(&p("resumed.mcap")), ["prepared"], "a resumed preparation must not start shearing");
+    assert_eq!(digest_of(&p("resumed.mcap")), digest_of(&p("straight.mcap")));
+    // A resume of the finished preparation: no step, the same state, still not sheared.
+    let o = sim()
+        .args(["resume", p("resumed.mcap").to_str().unwrap(), "--quiet", "--out"])
+        .arg(p("again.mcap"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(kinds_of_events(&p("again.mcap")).is_empty());
+    assert_eq!(digest_of(&p("again.mcap")), digest_of(&p("straight.mcap")));
+    // A branch of it shears, as before.
+    let o = sim()
+        .args(["--from", p("resumed.mcap").to_str().unwrap(), "--quiet", "--out"])
+        .arg(p("branch.mcap"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(last_checkpoint(&p("branch.mcap")).unwrap().phase, "shear");
+}
+
+/// Regression: a second SIGTERM while the first was being handled killed the run at once,
+/// without its stop checkpoint. Slurm signals the job script and every process of the job (and
+/// the script forwards its own), so a requeued branch lost the steps since its last periodic
+/// checkpoint. Repeated SIGTERMs now end as one does; a second Ctrl-C still exits at once.
+#[test]
+fn repeated_sigterm_still_stops_with_a_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("term.mcap");
+    let mut child = sim()
+        .args(["--scene", scene().to_str().unwrap(), "--out", log.to_str().unwrap(), "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    for _ in 0..3 {
+        let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    }
+    let code = child.wait().unwrap().code();
+    let (stop, complete) = common::stop_event(&log);
+    assert!(complete, "the log must be closed properly");
+    if code == Some(0) {
+        return; // finished before the signals on this machine
+    }
+    assert_eq!(code, Some(130));
+    assert_eq!(stop.expect("stop event").reason, v1::StopReason::Signal as i32);
+    let ck = last_checkpoint(&log).unwrap();
+    let events = {
+        let mut r = LogReader::open(&log).unwrap().with_topics(&[Topic::Events]);
+        let mut last_step = 0;
+        while let Some(m) = r.next_message().unwrap() {
+            last_step = r.decode::<v1::Event>(&m).unwrap().step;
+        }
+        last_step
+    };
+    assert_eq!(ck.step, events, "the last checkpoint is the stop's (at the stop event's step)");
+}
+
+/// `sim digest` prints the same digest for bit-identical states (here, one run and the same run
+/// cut by SIGTERM and resumed), a different one otherwise, and fails naming a log without a
+/// checkpoint.
+#[test]
+fn digest_tells_identical_final_states_apart_from_others() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name);
+    let run = |extra: &[&str], out: &Path| {
+        let o = sim()
+            .args(["--scene", scene().to_str().unwrap(), "--quiet"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&["--end", "0.03", "--threads", "1"], &p("a.mcap"));
+    run(&["--end", "0.03", "--threads", "3"], &p("b.mcap"));
+    run(&["--end", "0.02"], &p("c.mcap"));
+    assert_eq!(digest_of(&p("a.mcap")), digest_of(&p("b.mcap")));
+    assert_ne!(digest_of(&p("a.mcap")), digest_of(&p("c.mcap")));
+    assert_eq!(digest_of(&p("a.mcap")).len(), 16);
+    std::fs::write(p("empty.mcap"), b"\x89MCAP0\r\n").unwrap();
+    let o = sim().arg("digest").arg(p("empty.mcap")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let t = String::from_utf8_lossy(&o.stderr);
+    assert!(t.contains("empty.mcap"), "{t}");
+}
