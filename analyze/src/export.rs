@@ -67,6 +67,57 @@ enum Batched {
     Parquet(Box<polars::io::parquet::write::BatchedWriter<File>>),
 }
 
+/// A CSV or Parquet file written one frame at a time, created at the first frame with its
+/// schema (so nothing is created when there is nothing to write).
+pub struct BatchedFile {
+    path: std::path::PathBuf,
+    format: Format,
+    writer: Option<Batched>,
+}
+
+impl std::fmt::Debug for BatchedFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BatchedFile").field("path", &self.path).field("open", &self.writer.is_some()).finish()
+    }
+}
+
+impl BatchedFile {
+    pub fn new(path: &Path, format: Format) -> Self {
+        Self { path: path.to_owned(), format, writer: None }
+    }
+
+    pub fn write(&mut self, df: &DataFrame) -> anyhow::Result<()> {
+        if self.writer.is_none() {
+            let file = File::create(&self.path).with_context(|| format!("cannot create {}", self.path.display()))?;
+            let schema = df.schema();
+            self.writer = Some(match self.format {
+                Format::Csv => Batched::Csv(Box::new(CsvWriter::new(file).batched(schema)?)),
+                Format::Parquet => Batched::Parquet(Box::new(ParquetWriter::new(file).batched(schema)?)),
+            });
+        }
+        match self.writer.as_mut().expect("created above") {
+            Batched::Csv(w) => w.write_batch(df)?,
+            Batched::Parquet(w) => w.write_batch(df)?,
+        }
+        Ok(())
+    }
+
+    /// Closes the file; false when no frame was written (and no file created).
+    pub fn finish(self) -> anyhow::Result<bool> {
+        match self.writer {
+            None => Ok(false),
+            Some(Batched::Csv(mut w)) => {
+                w.finish()?;
+                Ok(true)
+            }
+            Some(Batched::Parquet(w)) => {
+                w.finish()?;
+                Ok(true)
+            }
+        }
+    }
+}
+
 /// What an export wrote.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ExportSummary {
@@ -100,24 +151,9 @@ pub fn export(
         What::Contacts => Topic::Contacts,
     };
     let mut reader = LogReader::open(log)?.with_topics(&[topic]);
-    let mut writer: Option<Batched> = None;
+    let mut file = BatchedFile::new(out, format);
     let mut summary = ExportSummary { snapshots: 0, rows: 0 };
     let mut last: Option<DataFrame> = None;
-    let write = |df: &DataFrame, writer: &mut Option<Batched>| -> anyhow::Result<()> {
-        if writer.is_none() {
-            let file = File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
-            let schema = df.schema();
-            *writer = Some(match format {
-                Format::Csv => Batched::Csv(Box::new(CsvWriter::new(file).batched(schema)?)),
-                Format::Parquet => Batched::Parquet(Box::new(ParquetWriter::new(file).batched(schema)?)),
-            });
-        }
-        match writer.as_mut().expect("created above") {
-            Batched::Csv(w) => w.write_batch(df)?,
-            Batched::Parquet(w) => w.write_batch(df)?,
-        }
-        Ok(())
-    };
     while let Some(m) = reader.next_message()? {
         let (time, df) = frame(&reader, what, &m)?;
         let take = match selection {
@@ -132,7 +168,7 @@ pub fn export(
         if take {
             summary.snapshots += 1;
             summary.rows += df.height();
-            write(&df, &mut writer)?;
+            file.write(&df)?;
         }
         if selection == Selection::First {
             break;
@@ -141,14 +177,10 @@ pub fn export(
     if let Some(df) = last {
         summary.snapshots = 1;
         summary.rows = df.height();
-        write(&df, &mut writer)?;
+        file.write(&df)?;
     }
-    match writer {
-        None => bail!("{}: no {} snapshot matches the selection", log.display(), topic.name()),
-        Some(Batched::Csv(mut w)) => w.finish()?,
-        Some(Batched::Parquet(w)) => {
-            w.finish()?;
-        }
+    if !file.finish()? {
+        bail!("{}: no {} snapshot matches the selection", log.display(), topic.name());
     }
     Ok(summary)
 }

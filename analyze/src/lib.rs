@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod band;
 pub mod cg;
+pub mod classify;
 pub mod colormap;
 pub mod export;
 pub mod fields;

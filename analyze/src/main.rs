@@ -250,6 +250,26 @@ enum Command {
     },
     /// Write particle states or contacts of chosen snapshots to CSV or Parquet (one row per
     /// particle or contact and snapshot; vector columns split into _x, _y, _z with units).
+    /// The window's contacts classified as the statistics classify them, one row per contact
+    /// of each snapshot, for your own statistics: time, block, particle and partner, the (r, z)
+    /// bin and whether it is a band bin, |f_n|, |f_t|, f* = |f_n|/<|f_n|> of its bin and
+    /// snapshot, strong (f* >= 1), ft*, the normal, branch vector and force in cylindrical
+    /// components, and the compressive/tensile/neutral sets at θ_c, 20° and 45°. The rows with
+    /// in_band and not wall are the contacts of the force PDFs. Parquet or CSV by the extension
+    /// (docs/analysis.md has a polars example).
+    Classify {
+        /// Log(s) of one run.
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+        /// Output file (.parquet or .csv).
+        #[arg(long)]
+        out: PathBuf,
+        /// Output format (overrides the extension).
+        #[arg(long, value_enum)]
+        format: Option<FormatArg>,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+    },
     Export {
         /// Log file (MCAP).
         log: PathBuf,
@@ -501,6 +521,26 @@ fn real_main() -> anyhow::Result<()> {
                 eprintln!("analyze: {note}");
             }
             eprintln!("analyze: {}", s.describe(&out));
+        }
+        Command::Classify { logs, out, format, analysis } => {
+            let format = match format {
+                Some(FormatArg::Csv) => Format::Csv,
+                Some(FormatArg::Parquet) => Format::Parquet,
+                None => Format::from_path(&out)?,
+            };
+            let opts = analysis.options()?;
+            let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let res = analyze_run_progress(&logs, &opts, progress)?;
+            let s = shearcell_analyze::classify::write(&res, &opts, &thetas(analysis.theta_c), &out, format, progress)?;
+            eprintln!(
+                "analyze: wrote {} classified contacts from {} snapshots of the window {:.4}..{:.4} s ({} band bins) to {}",
+                s.rows,
+                s.snapshots,
+                res.window.from_s,
+                res.window.to_s,
+                res.band.iter().filter(|b| **b).count(),
+                out.display()
+            );
         }
         Command::Export { log, what, snapshots, out, format } => {
             let format = match format {

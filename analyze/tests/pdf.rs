@@ -145,3 +145,92 @@ fn contacts_along_the_compressive_and_tensile_eigenvectors_land_in_their_sets() 
     assert_eq!((sets[2][0].n, sets[2][0].mean()), (1.0, 0.5), "tensile set");
     assert_eq!(sets[3][0].n, 0.0, "neutral set");
 }
+
+/// `analyze classify`'s frame is the statistics' own classification: its band contacts (in_band
+/// and not wall) histogrammed by fn_star and ft_star, set by set and at every θ_c, give the
+/// PDF pass's counts, and their sums its sums; strong is the complement of the weak fraction.
+#[test]
+fn classified_contacts_reproduce_the_pdf_counts() {
+    use polars::prelude::*;
+    let p = band_lattice();
+    let mut rng = Rng(0x5eed_1234_abcd_0002);
+    // Three snapshots of random contacts on every particle, band or not.
+    let lists: Vec<Vec<C>> = (0..3)
+        .map(|_| {
+            let mut list = Vec::new();
+            for i in 0..p.len() {
+                for _ in 0..12 {
+                    let n = rng.direction();
+                    let (f_n, f_t) = (rng.exponential(1e-3), rng.exponential(4e-4));
+                    let a = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+                    let c = [n[1] * a[2] - n[2] * a[1], n[2] * a[0] - n[0] * a[2], n[0] * a[1] - n[1] * a[0]];
+                    let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+                    list.push(C {
+                        i: i as u32,
+                        j: Some(((i + 1) % p.len()) as u32),
+                        normal: n,
+                        overlap: 1e-6,
+                        f_normal: n.map(|x| f_n * x),
+                        f_tangential: c.map(|x| f_t * x / l),
+                    });
+                }
+            }
+            list
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("classify.mcap");
+    write_log_varying(&log, &p, &lists, 0.5);
+    let res = analyze_run(std::slice::from_ref(&log), &opts()).unwrap();
+    let thetas = [30.0, 20.0, 45.0];
+    let pdfs = pdf::compute(&res, &opts(), &thetas).unwrap();
+    let out = dir.path().join("classified.parquet");
+    let s = shearcell_analyze::classify::write(
+        &res,
+        &opts(),
+        &thetas,
+        &out,
+        shearcell_analyze::export::Format::Parquet,
+        false,
+    )
+    .unwrap();
+    let df = ParquetReader::new(std::fs::File::open(&out).unwrap()).finish().unwrap();
+    assert_eq!(
+        (s.rows, df.height()),
+        (df.height(), lists.iter().map(Vec::len).sum::<usize>() * res.window.snapshots as usize / 3)
+    );
+    let band = df.column("in_band").unwrap().bool().unwrap() & &!df.column("wall").unwrap().bool().unwrap();
+    let inside = df.filter(&band).unwrap();
+    assert!(inside.height() > 100 && inside.height() < df.height(), "{} of {}", inside.height(), df.height());
+    let histogram = |frame: &DataFrame, col: &str| {
+        let mut h = Histogram::default();
+        let xs = frame.column(col).unwrap().f64().unwrap();
+        for x in (0..xs.len()).filter_map(|k| xs.get(k)) {
+            h.add(x);
+        }
+        h
+    };
+    for (t, theta) in thetas.iter().enumerate() {
+        for (set, name) in pdf::SETS.iter().enumerate() {
+            let rows = if set == 0 {
+                inside.clone()
+            } else {
+                let col = shearcell_analyze::classify::set_column(name, *theta);
+                inside.filter(inside.column(&col).unwrap().bool().unwrap()).unwrap()
+            };
+            for (c, col) in [(0, "fn_star"), (1, "ft_star")] {
+                let (from_frame, from_pass) = (histogram(&rows, col), &pdfs.window[t][set][c]);
+                assert_eq!(from_frame.counts, from_pass.counts, "{name} at {theta} deg, {col}");
+                assert_eq!(
+                    (from_frame.n, from_frame.weak, from_frame.overflow),
+                    (from_pass.n, from_pass.weak, from_pass.overflow)
+                );
+                assert!((from_frame.sum - from_pass.sum).abs() <= 1e-12 * from_pass.sum, "{name} {col}");
+                assert!((from_frame.sum_sq - from_pass.sum_sq).abs() <= 1e-12 * from_pass.sum_sq, "{name} {col}");
+            }
+        }
+    }
+    let strong = inside.column("strong").unwrap().bool().unwrap().sum().unwrap() as f64;
+    let all = &pdfs.window[0][0][0];
+    assert_eq!(strong, all.n - all.weak);
+}
