@@ -10,35 +10,10 @@
 use crate::fields::BinFields;
 use crate::grid::Grid;
 
-/// erf(x) to about 1e-15: Taylor series for |x| < 2.5, continued fraction of erfc beyond.
+/// erf(x), from libm (the msun algorithm, below 1 ulp; it replaced a series and continued
+/// fraction of our own that was within 77 ulp and 9 times slower: results/analysis-numerics.md).
 pub fn erf(x: f64) -> f64 {
-    if x.is_nan() {
-        return x;
-    }
-    let a = x.abs();
-    let v = if a < 2.5 {
-        let (mut term, mut sum, x2) = (a, a, a * a);
-        for n in 1..200 {
-            term *= -x2 / n as f64;
-            let add = term / (2 * n + 1) as f64;
-            sum += add;
-            if add.abs() < 1e-17 * sum.abs() {
-                break;
-            }
-        }
-        sum * 2.0 / std::f64::consts::PI.sqrt()
-    } else if a > 27.0 {
-        1.0
-    } else {
-        // erfc(a) = exp(−a²)/√π · 1/(a + (1/2)/(a + 1/(a + (3/2)/(a + 2/(a + …))))), evaluated
-        // from the tail.
-        let mut f = a;
-        for k in (1..80).rev() {
-            f = a + (k as f64 * 0.5) / f;
-        }
-        1.0 - (-a * a).exp() / (std::f64::consts::PI.sqrt() * f)
-    };
-    v.copysign(x)
+    libm::erf(x)
 }
 
 /// The fitted profile ½ + ½ erf((r − R_c)/W).
@@ -59,8 +34,52 @@ pub struct ErfFit {
     pub points: usize,
 }
 
-/// Levenberg–Marquardt fit of (r, y) to `profile`. None when there are fewer than 4 points,
-/// the data do not cross ½, or the fit fails to converge.
+/// The least-squares problem of `fit_erf` for the levenberg-marquardt crate: residuals
+/// profile(r; R_c, W) − y and their Jacobian in (R_c, W).
+struct ErfProblem<'a> {
+    pts: &'a [(f64, f64)],
+    params: nalgebra::Vector2<f64>,
+}
+
+impl levenberg_marquardt::LeastSquaresProblem<f64, nalgebra::Dyn, nalgebra::U2> for ErfProblem<'_> {
+    type ResidualStorage = nalgebra::Owned<f64, nalgebra::Dyn>;
+    type JacobianStorage = nalgebra::Owned<f64, nalgebra::Dyn, nalgebra::U2>;
+    type ParameterStorage = nalgebra::Owned<f64, nalgebra::U2>;
+
+    fn set_params(&mut self, x: &nalgebra::Vector2<f64>) {
+        self.params = *x;
+    }
+
+    fn params(&self) -> nalgebra::Vector2<f64> {
+        self.params
+    }
+
+    fn residuals(&self) -> Option<nalgebra::DVector<f64>> {
+        let (r_c, w) = (self.params[0], self.params[1]);
+        (w > 0.0).then(|| {
+            nalgebra::DVector::from_iterator(self.pts.len(), self.pts.iter().map(|&(r, y)| profile(r, r_c, w) - y))
+        })
+    }
+
+    fn jacobian(&self) -> Option<nalgebra::OMatrix<f64, nalgebra::Dyn, nalgebra::U2>> {
+        let (r_c, w) = (self.params[0], self.params[1]);
+        if w <= 0.0 {
+            return None;
+        }
+        let mut j = nalgebra::OMatrix::<f64, nalgebra::Dyn, nalgebra::U2>::zeros(self.pts.len());
+        for (k, &(r, _)) in self.pts.iter().enumerate() {
+            let x = (r - r_c) / w;
+            let e = (-x * x).exp() / (w * std::f64::consts::PI.sqrt());
+            j[(k, 0)] = -e;
+            j[(k, 1)] = -e * x;
+        }
+        Some(j)
+    }
+}
+
+/// Levenberg–Marquardt fit of (r, y) to `profile` (the levenberg-marquardt crate, MINPACK's
+/// algorithm, to its tolerances of 1e-15). None when there are fewer than 4 points, the data do
+/// not cross ½, or the fit fails to converge.
 pub fn fit_erf(points: &[(f64, f64)]) -> Option<ErfFit> {
     let pts: Vec<(f64, f64)> = points.iter().copied().filter(|(r, y)| r.is_finite() && y.is_finite()).collect();
     if pts.len() < 4 {
@@ -74,64 +93,34 @@ pub fn fit_erf(points: &[(f64, f64)]) -> Option<ErfFit> {
         })
     };
     let span = pts.last()?.0 - pts[0].0;
-    let mut r_c = crossing(0.5)?;
-    let mut w = match (crossing(0.25), crossing(0.75)) {
+    let r_c0 = crossing(0.5)?;
+    let w0 = match (crossing(0.25), crossing(0.75)) {
         (Some(a), Some(b)) if (b - a).abs() > 0.0 => (b - a).abs() / (2.0 * 0.476_936_276),
         _ => span / 10.0,
     };
-    let ssr = |r_c: f64, w: f64| pts.iter().map(|&(r, y)| (y - profile(r, r_c, w)).powi(2)).sum::<f64>();
-    let mut cost = ssr(r_c, w);
-    let mut lambda = 1e-3;
-    let sqrt_pi = std::f64::consts::PI.sqrt();
-    // Normal equations: JᵀJ = [[a, b], [b, c]] and Jᵀ(y − model), J the Jacobian of the model.
-    let normal = |r_c: f64, w: f64| -> ([f64; 3], [f64; 2]) {
-        let (mut a, mut b, mut c, mut g0, mut g1) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for &(r, y) in &pts {
-            let x = (r - r_c) / w;
-            let e = (-x * x).exp() / (w * sqrt_pi);
-            let (j0, j1) = (-e, -e * x);
-            let res = y - profile(r, r_c, w);
-            a += j0 * j0;
-            b += j0 * j1;
-            c += j1 * j1;
-            g0 += j0 * res;
-            g1 += j1 * res;
-        }
-        ([a, b, c], [g0, g1])
-    };
-    let mut converged = false;
-    for _ in 0..200 {
-        let ([a, b, c], [g0, g1]) = normal(r_c, w);
-        let (a2, c2) = (a * (1.0 + lambda), c * (1.0 + lambda));
-        let det = a2 * c2 - b * b;
-        if det.abs() < f64::MIN_POSITIVE {
-            break;
-        }
-        let d0 = (c2 * g0 - b * g1) / det;
-        let d1 = (a2 * g1 - b * g0) / det;
-        let (nr, nw) = (r_c + d0, w + d1);
-        let new_cost = if nw > 0.0 { ssr(nr, nw) } else { f64::INFINITY };
-        if new_cost <= cost {
-            let small = d0.abs() < 1e-12 * (1.0 + r_c.abs()) && d1.abs() < 1e-12 * (1.0 + w.abs());
-            (r_c, w, cost) = (nr, nw, new_cost);
-            lambda = (lambda * 0.3).max(1e-12);
-            if small || cost < 1e-30 {
-                converged = true;
-                break;
-            }
-        } else {
-            lambda *= 10.0;
-            if lambda > 1e12 {
-                converged = true; // no further descent: at the minimum to rounding
-                break;
-            }
-        }
-    }
-    if !(converged && w > 0.0 && w.is_finite() && r_c.is_finite()) {
+    let problem = ErfProblem { pts: &pts, params: nalgebra::Vector2::new(r_c0, w0) };
+    let (problem, report) = levenberg_marquardt::LevenbergMarquardt::new()
+        .with_ftol(1e-15)
+        .with_xtol(1e-15)
+        .with_gtol(1e-15)
+        .minimize(problem);
+    let (r_c, w) = (problem.params[0], problem.params[1]);
+    if !(report.termination.was_successful() && w > 0.0 && w.is_finite() && r_c.is_finite()) {
         return None;
     }
+    let cost: f64 = pts.iter().map(|&(r, y)| (y - profile(r, r_c, w)).powi(2)).sum();
+    // JᵀJ = [[a, b], [b, c]] at the solution, J the Jacobian of the model in (R_c, W).
+    let sqrt_pi = std::f64::consts::PI.sqrt();
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for &(r, _) in &pts {
+        let x = (r - r_c) / w;
+        let e = (-x * x).exp() / (w * sqrt_pi);
+        let (j0, j1) = (-e, -e * x);
+        a += j0 * j0;
+        b += j0 * j1;
+        c += j1 * j1;
+    }
     let n = pts.len();
-    let ([a, b, c], _) = normal(r_c, w);
     let det = a * c - b * b;
     let s2 = cost / (n as f64 - 2.0);
     let (se_r, se_w) = if det > 0.0 { ((s2 * c / det).sqrt(), (s2 * a / det).sqrt()) } else { (f64::NAN, f64::NAN) };

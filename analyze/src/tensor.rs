@@ -1,6 +1,6 @@
 #![allow(clippy::needless_range_loop)] // index loops over 3×3 components read best as written
 //! Small 3×3 tensor algebra for the coarse-grained fields: cylindrical components, symmetric
-//! eigen-decomposition (Jacobi) and the invariants the paper uses.
+//! eigen-decomposition (nalgebra) and the invariants the paper uses.
 //!
 //! Tensors are `[[f64; 3]; 3]`, row-major. In the analysis every tensor is held in the local
 //! cylindrical basis (e_r, e_φ, e_z) of the point it belongs to, so that toroidal averages over
@@ -62,7 +62,7 @@ pub fn dot(a: Vec3, b: Vec3) -> f64 {
 }
 
 /// Eigenvalues (ascending) and unit eigenvectors (`vectors[k]` belongs to `values[k]`) of a
-/// symmetric matrix, by cyclic Jacobi rotations (converges to machine precision in a few sweeps).
+/// symmetric matrix (nalgebra's `SymmetricEigen`; all NaN for a matrix with a non-finite entry).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Eigen {
     pub values: Vec3,
@@ -70,47 +70,18 @@ pub struct Eigen {
 }
 
 pub fn eigen_symmetric(m: &Mat3) -> Eigen {
-    let mut a = symmetric_part(m);
-    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    let scale = a.iter().flatten().fold(0.0f64, |s, x| s.max(x.abs()));
-    if scale > 0.0 && scale.is_finite() {
-        for _sweep in 0..50 {
-            let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
-            if off <= 1e-15 * scale {
-                break;
-            }
-            for (p, q) in [(0, 1), (0, 2), (1, 2)] {
-                if a[p][q] == 0.0 {
-                    continue;
-                }
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                // A ← Jᵀ A J with J the rotation in the (p, q) plane.
-                for k in 0..3 {
-                    let (akp, akq) = (a[k][p], a[k][q]);
-                    a[k][p] = c * akp - s * akq;
-                    a[k][q] = s * akp + c * akq;
-                }
-                for k in 0..3 {
-                    let (apk, aqk) = (a[p][k], a[q][k]);
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
-                }
-                for row in v.iter_mut() {
-                    let (vp, vq) = (row[p], row[q]);
-                    row[p] = c * vp - s * vq;
-                    row[q] = s * vp + c * vq;
-                }
-            }
-        }
+    let a = symmetric_part(m);
+    let nan = Eigen { values: [f64::NAN; 3], vectors: [[f64::NAN; 3]; 3] };
+    if !a.iter().flatten().all(|x| x.is_finite()) {
+        return nan;
     }
+    let Some(e) = nalgebra::SymmetricEigen::try_new(nalgebra::Matrix3::from_fn(|i, j| a[i][j]), f64::EPSILON, 0) else {
+        return nan;
+    };
     let mut order = [0usize, 1, 2];
-    order.sort_by(|&i, &j| a[i][i].total_cmp(&a[j][j]));
-    let values = order.map(|k| a[k][k]);
-    let vectors = order.map(|k| [v[0][k], v[1][k], v[2][k]]);
+    order.sort_by(|&i, &j| e.eigenvalues[i].total_cmp(&e.eigenvalues[j]));
+    let values = order.map(|k| e.eigenvalues[k]);
+    let vectors = order.map(|k| [e.eigenvectors[(0, k)], e.eigenvectors[(1, k)], e.eigenvectors[(2, k)]]);
     Eigen { values, vectors }
 }
 

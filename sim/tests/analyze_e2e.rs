@@ -1,7 +1,7 @@
 //! End to end: the demo cell prepared and sheared at two friction coefficients by the `sim`
 //! binary, then the sweep table, the PDFs and the figures from its logs.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use shearcell_analyze::analysis::Options;
@@ -105,6 +105,90 @@ fn demo_logs_to_sweep_table_and_figures() {
         }
     }
     analyze_run_mcap_pdf_as_typed(dir.path(), &dir.path().join("mu-0.5.mcap"));
+    tables_match_the_committed_reference(dir.path(), t_shear + 0.1);
+}
+
+/// Where the reference tables of the demo branches live: written 2026-12-21 by the analysis with
+/// libm's erf, nalgebra's eigen-decomposition and the levenberg-marquardt fit (against those of
+/// aa04fdf, before them, only the band fit's R_c, W and their errors moved, by at most 1.6e-8
+/// relative: results/analysis-numerics.md).
+fn reference_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/reference/demo")
+}
+
+/// Numbers of two CSV tables agree: the same header and rows, text cells equal, numbers equal to
+/// 1e-10 relative, or to 1e-12 of the largest magnitude in their column (a quantity that is
+/// rounding noise, such as the standard error of a mean that is 1 by normalisation). Wall-clock
+/// columns (`*wall_s`) are not physics and are left out.
+fn assert_same_numbers(name: &str, got: &str, want: &str) {
+    let rows = |t: &str| t.lines().map(|l| l.split(',').map(str::to_owned).collect::<Vec<_>>()).collect::<Vec<_>>();
+    let (g, w) = (rows(got), rows(want));
+    assert_eq!(g.first(), w.first(), "{name}: header");
+    assert_eq!(g.len(), w.len(), "{name}: rows");
+    let ncol = w[0].len();
+    let num = |x: &str| x.parse::<f64>().ok();
+    let col_max: Vec<f64> = (0..ncol)
+        .map(|c| w[1..].iter().filter_map(|r| num(&r[c])).filter(|x| x.is_finite()).fold(0.0f64, |m, x| m.max(x.abs())))
+        .collect();
+    let mut off = Vec::new();
+    for (k, (gr, wr)) in g.iter().zip(&w).enumerate().skip(1) {
+        for c in (0..ncol).filter(|&c| !w[0][c].ends_with("wall_s")) {
+            match (num(&gr[c]), num(&wr[c])) {
+                (Some(a), Some(b)) if a.is_nan() && b.is_nan() => {}
+                (Some(a), Some(b)) => {
+                    let d = (a - b).abs();
+                    if !(d <= 1e-10 * a.abs().max(b.abs()) || d <= 1e-12 * col_max[c]) {
+                        off.push(format!(
+                            "row {k}, {}: {a} against {b} ({:.2e} relative)",
+                            w[0][c],
+                            d / a.abs().max(b.abs())
+                        ));
+                    }
+                }
+                _ => assert_eq!(gr[c], wr[c], "{name}: row {k}, column {}", w[0][c]),
+            }
+        }
+    }
+    assert!(off.is_empty(), "{name}: {} numbers differ from the reference:\n{}", off.len(), off.join("\n"));
+}
+
+/// The analysis of the demo branches (the sweep table, and the fields, band and PDF tables of
+/// μ_p = 0.5) equals the committed reference to 1e-10: a change to the numerics shows here.
+/// SHEARCELL_WRITE_REFERENCE=1 writes the reference instead.
+fn tables_match_the_committed_reference(dir: &Path, from_time: f64) {
+    let exe = Path::new(env!("CARGO_BIN_EXE_sim")).with_file_name(format!("analyze{}", std::env::consts::EXE_SUFFIX));
+    let from = format!("{from_time}");
+    let run = |args: &[&str]| {
+        let o = Command::new(&exe).args(args).current_dir(dir).output().unwrap();
+        assert!(o.status.success(), "analyze {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&["sweep", "mu-0.5.mcap", "mu-0.mcap", "--from-time", &from, "--out", "ref-sweep"]);
+    run(&["fields", "mu-0.5.mcap", "--pdf", "--from-time", &from, "--out", "ref-fields"]);
+    let tables = [
+        ("ref-sweep", "sweep.csv"),
+        ("ref-fields", "fields.csv"),
+        ("ref-fields", "band.csv"),
+        ("ref-fields", "pdf.csv"),
+        ("ref-fields", "pdf-summary.csv"),
+    ];
+    let reference = reference_dir();
+    if std::env::var_os("SHEARCELL_WRITE_REFERENCE").is_some() {
+        std::fs::create_dir_all(&reference).unwrap();
+        for (sub, f) in tables {
+            std::fs::copy(dir.join(sub).join(f), reference.join(f)).unwrap();
+        }
+        return;
+    }
+    let mut failed = Vec::new();
+    for (sub, f) in tables {
+        let got = std::fs::read_to_string(dir.join(sub).join(f)).unwrap();
+        let want = std::fs::read_to_string(reference.join(f))
+            .unwrap_or_else(|e| panic!("{}: {e}", reference.join(f).display()));
+        if let Err(e) = std::panic::catch_unwind(|| assert_same_numbers(f, &got, &want)) {
+            failed.push(e.downcast_ref::<String>().cloned().unwrap_or_default());
+        }
+    }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
 }
 
 /// The product card's command, exactly as typed: `analyze run.mcap --pdf` in the folder of a
