@@ -17,6 +17,9 @@ use shearcell_sim::snapshot;
 
 use shearcell_proto::LONG_VERSION;
 
+mod bench;
+use bench::{BenchTiming, bench};
+
 /// Default blow-up threshold: overlap / smaller radius.
 const DEFAULT_MAX_OVERLAP: f64 = 0.5;
 
@@ -140,6 +143,31 @@ enum Command {
         /// stretch, so that a machine whose speed drifts slows both alike.
         #[arg(long, value_name = "N")]
         lockstep: Option<u64>,
+        /// Split the force evaluation into R ranges (default: one per worker thread) whatever
+        /// the thread count, e.g. 16 ranges on 1 thread: the work, cross pairs and balance of
+        /// a 16-thread step, without 16 cores (the same bits; studies/scaling-model). With
+        /// several counts (`--ranges 1,16`) the timed stretches take them in turn, each split
+        /// anew by pair counts at its turn, and a line per count (`in turn R=...`) reports
+        /// what its stretches took, measured in the same minutes as the others.
+        #[arg(long, value_name = "R,R,...", value_delimiter = ',')]
+        ranges: Vec<usize>,
+        /// After the timed steps, split the final list into each of these numbers of ranges by
+        /// pair counts (as a first build does) and print, per count: the cross pairs, their share
+        /// of the list, their owners, and the largest range's share of the phase-2 pairs, e.g.
+        /// `--split-report 1,2,4,8,16,32` (counted, not timed; changes nothing).
+        #[arg(long, value_name = "R,R,...", value_delimiter = ',')]
+        split_report: Vec<usize>,
+        /// Time the work without the waits for a core: every timer less its thread's run delay
+        /// (Linux, /proc/thread-self/schedstat), for a machine whose cores other processes
+        /// keep busy. Rates then mean steps per second of CPU (the loop's wall time is kept).
+        #[arg(long)]
+        on_cpu: bool,
+        /// Before each timed stretch (and after each spatial sort), put the particles in the
+        /// order of compact columns of W × W cells that `--split-report` estimates
+        /// (`column_ranks`), so that the ranges are blocks of space instead of slabs: to time
+        /// that split. Another order sums in another order: the trajectory changes.
+        #[arg(long, value_name = "W")]
+        column_order: Option<u64>,
     },
     /// Continue a killed, stopped or finished run from the last checkpoint of its log into a
     /// new log that names it as parent; the trajectory is bit-identical to an uninterrupted run.
@@ -224,8 +252,24 @@ fn real_main() -> anyhow::Result<ExitCode> {
             no_near_list,
             builds,
             lockstep,
+            ranges,
+            split_report,
+            on_cpu,
+            column_order,
         }) => {
-            let timing = BenchTiming { steps, warmup, threads, unfused, no_near_list, extra_builds: builds, lockstep };
+            shearcell_sim::engine::clock::set_on_cpu(on_cpu);
+            let timing = BenchTiming {
+                steps,
+                warmup,
+                threads,
+                unfused,
+                no_near_list,
+                extra_builds: builds,
+                lockstep,
+                ranges,
+                split_report,
+                column_order,
+            };
             bench(scene.as_ref(), preset.as_deref(), from.as_ref(), timing)
         }
         Some(Command::Resume { log, out, force, quiet, threads }) => run_scene(RunArgs {
@@ -381,189 +425,5 @@ fn digest(logs: &[PathBuf]) -> anyhow::Result<ExitCode> {
         let d = snapshot::checkpoint_digest(ck).map_err(|e| anyhow::anyhow!("{}: {e}", log.display()))?;
         println!("{d:016x}  t = {:.9} s  step = {}  {}", ck.time_s, ck.step, log.display());
     }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// What `sim bench` times (the options of `Command::Bench`).
-struct BenchTiming {
-    steps: u64,
-    warmup: u64,
-    threads: Option<usize>,
-    unfused: bool,
-    no_near_list: bool,
-    extra_builds: usize,
-    lockstep: Option<u64>,
-}
-
-fn bench(
-    scene_path: Option<&PathBuf>,
-    preset: Option<&str>,
-    from: Option<&PathBuf>,
-    timing: BenchTiming,
-) -> anyhow::Result<ExitCode> {
-    let BenchTiming { steps, warmup, threads, unfused, no_near_list, extra_builds, lockstep } = timing;
-    if let Some(t) = threads {
-        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("cannot set up the thread pool")?;
-    }
-    let parent = from.map(|p| branch::read_parent(p)).transpose()?;
-    let spec = match &parent {
-        Some(p) => branch::parent_spec(p)?,
-        None => load(scene_path, preset)?,
-    };
-    let mut sim = scene::build(&spec)?.sim;
-    sim.pairs.near.enabled = !no_near_list;
-    if let Some(p) = &parent {
-        snapshot::restore(&mut sim, &p.checkpoint).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
-        // A run sorts its particles every `SORT_EVERY_STEPS`; a log written by another version
-        // may hold another order, so the timed steps start from this version's.
-        sim.sort_spatially();
-    }
-    if spec.split_bottom.is_some() && parent.is_none() {
-        eprintln!(
-            "sim bench: note: a fresh split-bottom scene is a falling lattice; bench a prepared log with --from for representative numbers"
-        );
-    }
-    sim.ensure_forces();
-    // Stretches of steps between looks at the state, as the run loop's (at most 200 steps
-    // between its checks); contacts are counted at the end of each.
-    let stretch_steps = match lockstep {
-        Some(0) => bail!("sim bench --lockstep: the steps per stretch must be at least 1"),
-        Some(n) => n,
-        None => 100,
-    };
-    let advance = |sim: &mut shearcell_sim::Simulation, n: u64| {
-        if unfused {
-            (0..n).for_each(|_| sim.step());
-        } else {
-            sim.steps(n);
-        }
-    };
-    advance(&mut sim, warmup);
-    sim.timers = Default::default();
-    let (builds0, build_s0) = (sim.pairs.builds, sim.pairs.build_seconds);
-    let far0 = sim.pairs.far_stats;
-    let near0 = sim.pairs.near.clone();
-    let (mut contacts, mut samples, mut done) = (0u64, 0u64, 0u64);
-    let started = std::time::Instant::now();
-    let mut stdin = std::io::stdin().lines();
-    while done < steps {
-        let n = stretch_steps.min(steps - done);
-        if lockstep.is_some() {
-            // The driver's turn signal; a closed input ends the timed steps here.
-            match stdin.next() {
-                Some(Ok(_)) => {}
-                _ => bail!("sim bench --lockstep: standard input closed after {done} timed steps"),
-            }
-        }
-        let stretch = std::time::Instant::now();
-        advance(&mut sim, n);
-        if lockstep.is_some() {
-            use std::io::Write;
-            let mut out = std::io::stdout().lock();
-            writeln!(out, "stretch {} {:.6e}", done / stretch_steps, stretch.elapsed().as_secs_f64())?;
-            out.flush()?;
-        }
-        done += n;
-        contacts += sim.contact_count() as u64;
-        samples += 1;
-    }
-    // Contacts per step (the mean of the samples) times the steps.
-    let contacts = contacts * steps / samples.max(1);
-    let wall = started.elapsed().as_secs_f64();
-    let t = sim.timers;
-    let stepping = t.integration + t.neighbor + t.forces;
-    let n = sim.particles.len() as f64;
-    let pct = |x: f64| 100.0 * x / stepping;
-    println!("scene                      {} ({} particles, dt = {:.3e} s)", spec.name, sim.particles.len(), sim.dt);
-    println!("threads                    {}", rayon::current_num_threads());
-    println!(
-        "steps                      {steps} timed after {warmup} warm-up ({})",
-        if unfused {
-            "one at a time".to_string()
-        } else {
-            format!("in stretches of {stretch_steps}, first half kick and drift fused")
-        }
-    );
-    println!("wall time of the steps [s] {stepping:.3}  (loop incl. contact counting {wall:.3})");
-    println!("particle-steps per second  {:.4e}", n * steps as f64 / stepping);
-    println!(
-        "contacts per step          {:.1} ({:.2} per particle; sampled every {stretch_steps} steps)",
-        contacts as f64 / steps as f64,
-        contacts as f64 / steps as f64 / n
-    );
-    println!("contact evaluations per s  {:.4e}", contacts as f64 / stepping);
-    println!("ns per contact (forces)    {:.1}", 1e9 * t.forces / contacts.max(1) as f64);
-    println!("Verlet pairs               {} ({:.2} per particle)", sim.pairs.len(), sim.pairs.len() as f64 / n);
-    let ranges = &sim.pairs.ranges;
-    println!(
-        "force ranges               {} ({} cross pairs, {:.2} % of the list)",
-        ranges.bounds.len().saturating_sub(1),
-        ranges.cross_count(),
-        100.0 * ranges.cross_count() as f64 / sim.pairs.len().max(1) as f64
-    );
-    let timed: f64 = ranges.seconds.iter().sum();
-    if ranges.bounds.len() > 2 && timed > 0.0 {
-        let list = |v: Vec<String>| v.join(" / ");
-        println!(
-            "range balance              particles {}, pairs {}, time since the last build {} %",
-            list(ranges.bounds.windows(2).map(|w| (w[1] - w[0]).to_string()).collect()),
-            list(ranges.pairs.iter().map(usize::to_string).collect()),
-            list(ranges.seconds.iter().map(|s| format!("{:.1}", 100.0 * s / timed)).collect())
-        );
-    }
-    println!(
-        "list rebuilds              {} ({:.1} per 1000 steps)",
-        sim.pairs.builds - builds0,
-        1000.0 * (sim.pairs.builds - builds0) as f64 / steps as f64
-    );
-    let far = sim.pairs.far_stats;
-    println!(
-        "far-mover checks           {:.1} per step (list kept on {} steps past skin/2; rebuilt {} times for a missing pair, {} for the budget)",
-        (far.checked - far0.checked) as f64 / steps as f64,
-        far.kept_steps - far0.kept_steps,
-        far.uncovered - far0.uncovered,
-        far.over_budget - far0.over_budget
-    );
-    let near = &sim.pairs.near;
-    let near_builds = near.builds - near0.builds;
-    println!(
-        "near list                  {:.1} builds per 1000 steps, {:.1} % of the pairs tested per step (of those not crossing ranges, at its builds), {:.3} ms per build",
-        1000.0 * near_builds as f64 / steps as f64,
-        100.0 * (near.kept - near0.kept) as f64
-            / ((near.kept + near.filtered) - (near0.kept + near0.filtered)).max(1) as f64,
-        1e3 * (near.seconds - near0.seconds) / near_builds.max(1) as f64
-    );
-    let builds = sim.pairs.builds - builds0;
-    println!(
-        "neighbor time [ms]         {:.2} per build ({} builds, sorts' included), far-mover checks {:.4} per step",
-        1e3 * (sim.pairs.build_seconds - build_s0) / builds.max(1) as f64,
-        builds,
-        1e3 * (far.seconds - far0.seconds) / steps as f64
-    );
-    if extra_builds > 0 {
-        let mut times: Vec<f64> = (0..extra_builds)
-            .map(|_| {
-                let t = std::time::Instant::now();
-                sim.rebuild_pairs();
-                t.elapsed().as_secs_f64()
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        println!(
-            "list build [ms]            {:.2} median of {} builds of the final state ({:.2}..{:.2})",
-            1e3 * times[times.len() / 2],
-            times.len(),
-            1e3 * times[0],
-            1e3 * times[times.len() - 1]
-        );
-    }
-    println!("memory per particle [B]    {:.0}", sim.memory_bytes() as f64 / n);
-    println!(
-        "time split [%]             forces {:.1} (with the second half kick, and the next step's first half kick and drift where fused), neighbor {:.1} (rebuilds, far-mover checks, sorts), integration {:.1} (first half kick and drift where not fused; walls, wraps), output 0 (none in bench)",
-        pct(t.forces),
-        pct(t.neighbor),
-        pct(t.integration),
-    );
-    println!("state digest               {:016x}  (positions, velocities, spins in id order)", sim.particles.digest());
     Ok(ExitCode::SUCCESS)
 }

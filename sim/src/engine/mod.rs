@@ -11,7 +11,6 @@
 //! slot, and each particle sums its pairs in a fixed (ascending-partner) order.
 
 use glam::DVec3;
-use std::time::Instant;
 
 use rayon::prelude::*;
 
@@ -25,9 +24,11 @@ use crate::state::{Kind, Particles, reorder_strided};
 use crate::walls::{Wall, WallCandidates, WallContact, WallOut};
 
 mod awake;
+pub mod clock;
 mod pairs;
 mod prefetch;
 mod shared;
+use clock::Stamp;
 pub use pairs::CrossResult;
 use pairs::{
     BlockAudit, BlockPairs, ListView, PENDING, PairFrame, SEP_GENERAL, SEP_PLAIN, SEP_SECTOR, SEP_SHIFTED, Separation,
@@ -136,7 +137,7 @@ fn block_sum<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
     partial.iter().sum()
 }
 
-/// Accumulated wall-clock time per phase of the step [s].
+/// Accumulated time per phase of the step [s]: wall time, or on-CPU time (`clock`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepTimers {
     /// The first half kick, the drift (with the rebuild check), wall motion and periodic wraps,
@@ -148,6 +149,18 @@ pub struct StepTimers {
     /// Contact forces, gravity, the per-particle gather and the second half kick (fused into
     /// the gather).
     pub forces: f64,
+    /// Of `forces`: the parallel regions of the force evaluations, and in them,
+    /// summed over the jobs, the cross pairs' chunks (phase 1, without the wait for the last
+    /// chunk) and the ranges (phase 2, each from the end of that wait to its last block) [s].
+    pub region: f64,
+    pub cross_pairs: f64,
+    pub ranges: f64,
+    /// The slowest range of each evaluation, summed over the evaluations [s].
+    pub slowest_range: f64,
+    /// Force evaluations timed.
+    pub evaluations: u64,
+    /// Of `forces`: making the near list usable (its builds) [s].
+    pub near: f64,
 }
 
 impl Simulation {
@@ -316,33 +329,32 @@ impl Simulation {
 
     /// One step; with `fuse_next`, its force evaluation also does the first half of the next.
     fn step_fused(&mut self, fuse_next: bool) {
-        let secs = |a: Instant, b: Instant| (b - a).as_secs_f64();
+        let secs = |a: Stamp, b: Stamp| a.until(&b);
         if self.step.is_multiple_of(SORT_EVERY_STEPS) {
             assert!(self.drifted.is_none(), "a sort must come before the step's drift");
-            let t = Instant::now();
+            let t = Stamp::now();
             self.sort_spatially();
-            let dt = t.elapsed().as_secs_f64();
-            self.timers.neighbor += dt;
+            self.timers.neighbor += t.elapsed();
         }
         let h = 0.5 * self.dt;
         if self.drifted.is_none() {
             self.ensure_forces();
         }
-        let t0 = Instant::now();
+        let t0 = Stamp::now();
         let unbuilt = match self.drifted.take() {
             Some(blocks) => self.finish_drift(blocks),
             None => self.kick_drift(h),
         };
-        let t1 = Instant::now();
+        let t1 = Stamp::now();
         if self.needs_build(unbuilt) {
             self.rebuild_pairs();
         }
-        let t2 = Instant::now();
+        let t2 = Stamp::now();
         self.drifted = self.evaluate(self.dt, Some(h), fuse_next);
         if let Some(cap) = self.speed_cap {
             self.audit.dissipated += cap_speeds(&mut self.particles, cap);
         }
-        let t3 = Instant::now();
+        let t3 = Stamp::now();
         self.timers.integration += secs(t0, t1);
         self.timers.neighbor += secs(t1, t2);
         self.timers.forces += secs(t2, t3);
@@ -517,7 +529,9 @@ impl Simulation {
             "the pair list must be built for these particles before a force evaluation"
         );
         self.refresh_wall_candidates();
+        let near_started = Stamp::now();
         self.pairs.prepare_near(&self.particles, &self.pbc, self.sector.as_ref());
+        self.timers.near += near_started.elapsed();
         let law = self.law;
         let dt = spring_dt;
         let geo = PairFrame::new(self.pbc, self.sector);
@@ -580,10 +594,12 @@ impl Simulation {
             .enumerate()
             .collect();
         self.spinner.stop_now();
-        let ranges_out: Vec<(Vec<[f64; 2]>, Vec<DriftBlock>, f64)> = parts
+        let region_started = Stamp::now();
+        let ranges_out: Vec<RangeOut> = parts
             .into_par_iter()
             .map(|(r, (((force, torque), (wsprings, wouts)), wspins))| {
                 region.start();
+                let phase1 = Stamp::now();
                 while let Some(mut chunk) = region.claim() {
                     let c = chunk.chunk();
                     let ChunkParts { springs, spins, flags, results, cross, pos, vel, omega } = chunk.parts();
@@ -602,9 +618,10 @@ impl Simulation {
                     };
                     cross_chunk(&law, &geo, &state, dt, &list, ranges, c, blk);
                 }
+                let phase1 = phase1.elapsed();
                 let RangeParts { pos, vel, omega, springs, spins, flags, results, cross } =
                     region.wait_all_done().range(r);
-                let started = Instant::now();
+                let started = Stamp::now();
                 let (s, e) = (bounds[r], bounds[r + 1]);
                 if !preset {
                     start_sums(force, torque, &mass[s..e], gravity);
@@ -711,14 +728,20 @@ impl Simulation {
                     }
                     audits.push([audit.dissipated + audit.dropped, audit.work]);
                 }
-                let seconds = started.elapsed().as_secs_f64();
+                let seconds = started.elapsed();
                 region.finish();
-                (audits, drifts, seconds)
+                RangeOut { audits, drifts, seconds, phase1 }
             })
             .collect();
+        let timers = &mut self.timers;
+        timers.region += region_started.elapsed();
+        timers.cross_pairs += ranges_out.iter().map(|r| r.phase1).sum::<f64>();
+        timers.ranges += ranges_out.iter().map(|r| r.seconds).sum::<f64>();
+        timers.slowest_range += ranges_out.iter().map(|r| r.seconds).fold(0.0, f64::max);
+        timers.evaluations += 1;
 
         if spring_dt > 0.0 {
-            let (d, w) = ranges_out.iter().flat_map(|r| &r.0).fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
+            let (d, w) = ranges_out.iter().flat_map(|r| &r.audits).fold((0.0, 0.0), |(d, w), e| (d + e[0], w + e[1]));
             self.audit.dissipated += d;
             self.audit.work_walls += w;
         }
@@ -729,9 +752,9 @@ impl Simulation {
         self.pairs.near.flags_current = true;
         // Each range's time, for the next build's split (`neighbor::Ranges::split`).
         for (t, r) in self.pairs.ranges.seconds.iter_mut().zip(&ranges_out) {
-            *t += r.2;
+            *t += r.seconds;
         }
-        fused.then(|| ranges_out.into_iter().flat_map(|r| r.1).collect())
+        fused.then(|| ranges_out.into_iter().flat_map(|r| r.drifts).collect())
     }
 
     /// Recomputes which particles may touch a wall when the flags are stale (a new pair-list
@@ -860,6 +883,16 @@ impl Simulation {
         let pw = self.wall_contacts().map(|(i, _, o)| o.overlap / p.radius[i]).fold(0.0, f64::max);
         pp.max(pw)
     }
+}
+
+/// What one range's job of a force evaluation returns: its blocks' audits ([dissipated and
+/// dropped, work of walls] [J]) and drifts, the time of its phase 2 and of the chunks of
+/// phase 1 it took [s] (`clock`).
+struct RangeOut {
+    audits: Vec<[f64; 2]>,
+    drifts: Vec<DriftBlock>,
+    seconds: f64,
+    phase1: f64,
 }
 
 /// The starting values of force and torque sums: gravity, m g [N], and zero.

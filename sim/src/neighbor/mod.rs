@@ -21,6 +21,7 @@ pub use near::{NEAR_BUILD_COST, NEAR_LIFE, NEAR_OFF_BUILDS, NearList};
 
 use crate::boundary::{PeriodicBox, Sector};
 use crate::contact::SpinSprings;
+use crate::engine::clock::Stamp;
 use crate::state::{Kind, Particles};
 
 /// Pair slots and their per-step results.
@@ -65,8 +66,18 @@ pub struct PairList {
     pub skin: f64,
     /// Number of builds so far.
     pub builds: u64,
-    /// Wall time spent in the builds so far [s] (for `sim bench`).
+    /// Time spent in the builds so far [s] (for `sim bench`; wall or on-CPU time: `engine::clock`).
     pub build_seconds: f64,
+    /// Of `build_seconds`, the time in the build's parallel loops [s]: the highest slot per
+    /// cell and the candidate search, the concatenation, the spring merge and carry. The rest
+    /// is sequential: the sites (sector images) and their binning, the allocation of the new
+    /// arrays, the row and column index, the range split (`Ranges::split`), the reference
+    /// positions (for `sim bench`'s serial share of a build).
+    pub build_parallel_seconds: f64,
+    /// Ranges each build splits the particles into; `None`: one per rayon worker (the default).
+    /// Any count gives the same bits; `sim bench --ranges` sets it to model more workers than
+    /// the machine has (`set_range_count`).
+    pub range_count: Option<usize>,
     /// The last build's cells, for the far-mover check (`far`); None where it cannot be made.
     bins: Option<far::BuildBins>,
     /// Far movers checked since the last build, and the check's scratch (flags, cells).
@@ -129,6 +140,22 @@ impl Ranges {
     /// Number of cross pairs.
     pub fn cross_count(&self) -> usize {
         self.chunk_ords.last().copied().unwrap_or(0)
+    }
+
+    /// What the split hands each phase of a force evaluation (`row`: the list's rows, as given
+    /// to `split`); counted, not timed.
+    pub fn counts(&self, row: &[u32]) -> SplitCounts {
+        let own = self
+            .bounds
+            .windows(2)
+            .map(|w| (w[0]..w[1]).map(|a| (self.cross_start[a] - row[a]) as usize).sum())
+            .collect();
+        SplitCounts {
+            pairs: row.last().map_or(0, |&m| m as usize),
+            cross: self.cross_count(),
+            cross_owners: self.cross_owners.len(),
+            own,
+        }
     }
 
     /// Bytes held (capacities).
@@ -242,6 +269,32 @@ impl Ranges {
             pairs,
             seconds,
         }
+    }
+}
+
+/// The pairs of a split by phase (`Ranges::counts`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SplitCounts {
+    /// Listed pairs.
+    pub pairs: usize,
+    /// Cross pairs (evaluated in phase 1, in chunks any worker may take), and the particles that
+    /// own them.
+    pub cross: usize,
+    pub cross_owners: usize,
+    /// Per range, the pairs it evaluates in phase 2: those it owns less its cross pairs.
+    pub own: Vec<usize>,
+}
+
+impl SplitCounts {
+    /// The cross pairs' share of the list (0 for an empty list).
+    pub fn cross_share(&self) -> f64 {
+        self.cross as f64 / self.pairs.max(1) as f64
+    }
+
+    /// The largest range's share of the phase-2 pairs (1/R for a perfect split into R ranges).
+    pub fn largest_share(&self) -> f64 {
+        let all: usize = self.own.iter().sum();
+        self.own.iter().copied().max().unwrap_or(0) as f64 / all.max(1) as f64
     }
 }
 
@@ -447,7 +500,7 @@ impl PairList {
     /// Rebuilds the list from the current positions, carrying springs of surviving pairs.
     /// With a `sector`, particles within reach of a face also appear as images across it.
     pub fn rebuild(&mut self, particles: &Particles, pbc: &PeriodicBox, sector: Option<&Sector>) {
-        let started = std::time::Instant::now();
+        let started = Stamp::now();
         let n = particles.len();
         let reach = 2.0 * particles.radius_max() + self.skin;
         // Sites: every particle, plus its images near the sector faces.
@@ -478,6 +531,7 @@ impl PairList {
         // a minimum-image test per candidate (the same bits: x − L is x + (−L)).
         let shifts = shift_vectors(pbc.len);
         let cell_shifts = grid.distinct_images() && site_pos.iter().all(|x| pbc.contains(*x));
+        let searched = Stamp::now();
         // The highest particle slot in each cell: a particle finds partners of higher slot only
         // (each pair once, as i < j), so a cell whose particles all come before it is skipped
         // unread (about half of the stencil, the particles being in cell order since their last
@@ -540,6 +594,7 @@ impl PairList {
                 out
             })
             .collect();
+        let mut parallel = searched.elapsed();
         let total: usize = blocks.iter().map(Vec::len).sum();
         let (mut new_i, mut new_j) = (vec![0u32; total], vec![0u32; total]);
         let (mut new_image, mut new_shift) = (vec![0i8; total], vec![0u8; total]);
@@ -555,11 +610,13 @@ impl PairList {
             pieces.push((block, hi, hj, hm, hs));
             (ri, rj, rm, rs) = (ti, tj, tm, ts);
         }
+        let concatenated = Stamp::now();
         pieces.into_par_iter().for_each(|(block, ci, cj, cm, cs)| {
             for (l, &(a, b, image, shift)) in block.iter().enumerate() {
                 (ci[l], cj[l], cm[l], cs[l]) = (a, b, image, shift);
             }
         });
+        parallel += concatenated.elapsed();
         // Carry springs: both lists are sorted by (i, j).
         let mut new_spring = vec![DVec3::ZERO; if self.springs_enabled { new_i.len() } else { 0 }];
         let carry_spring = self.springs_enabled && self.spring.len() == self.i.len();
@@ -573,6 +630,7 @@ impl PairList {
             let key = |k: usize| (old_i[k], old_j[k]);
             const CHUNK: usize = 8192;
             let mut from = vec![u32::MAX; new_i.len()];
+            let merged = Stamp::now();
             from.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
                 let first = c * CHUNK;
                 let start = (new_i[first], new_j[first]);
@@ -605,6 +663,7 @@ impl PairList {
                     }
                 });
             }
+            parallel += merged.elapsed();
         }
         self.i = new_i;
         self.j = new_j;
@@ -618,7 +677,8 @@ impl PairList {
         self.build_index(n);
         self.ref_pos.clone_from(&particles.pos);
         self.builds += 1;
-        self.build_seconds += started.elapsed().as_secs_f64();
+        self.build_seconds += started.elapsed();
+        self.build_parallel_seconds += parallel;
         self.far_since_build = 0;
         self.bins = (sector.is_none() && cell_shifts).then_some(far::BuildBins { cells, grid });
         self.near.invalidate(true);
@@ -775,18 +835,29 @@ impl PairList {
             col_entries[fill[b] as usize] = k as u32;
             fill[b] += 1;
         }
-        let previous = std::mem::take(&mut self.ranges);
-        self.ranges = Ranges::split(
-            rayon::current_num_threads(),
-            &row,
-            &self.i,
-            &self.j,
-            (&col_offsets, &col_entries),
-            Some(&previous),
-        );
         self.row = row;
         self.col_offsets = col_offsets;
         self.col_entries = col_entries;
+        let previous = std::mem::take(&mut self.ranges);
+        self.split_ranges(Some(&previous));
+    }
+
+    /// Splits the built list into `range_count` ranges (one per rayon worker where it is None),
+    /// weighing the blocks by the times `previous` measured (`Ranges::split`).
+    fn split_ranges(&mut self, previous: Option<&Ranges>) {
+        let parts = self.range_count.unwrap_or_else(rayon::current_num_threads).max(1);
+        let col = (&self.col_offsets[..], &self.col_entries[..]);
+        self.ranges = Ranges::split(parts, &self.row, &self.i, &self.j, col, previous);
+    }
+
+    /// Sets `range_count` and splits a built list anew (by pair counts); the near list, which
+    /// leaves out the cross pairs, is then built anew. Any count gives the same bits.
+    pub fn set_range_count(&mut self, count: Option<usize>) {
+        self.range_count = count;
+        if self.row.len() > 1 && self.ranges.bounds.last() == Some(&(self.row.len() - 1)) {
+            self.split_ranges(None);
+            self.near.invalidate(false);
+        }
     }
 }
 
@@ -1197,6 +1268,39 @@ mod tests {
         let skewed = Ranges { seconds: vec![1e9, 1.0], ..even };
         let b = Ranges::split(2, &row, &i, &j, col, Some(&skewed)).bounds;
         assert!(b[1] >= OWNER_BLOCK && b[1] < n, "every range keeps a block: {b:?}");
+    }
+
+    /// A hand-made list of 768 particles (three blocks) with five pairs: (0, 1), (0, 300) and
+    /// (255, 256) owned in block 0, (300, 600) in block 1, (600, 700) in block 2. Split in three
+    /// (a block each), three pairs cross into a later range, owned by 0, 255 and 300, and the
+    /// ranges keep one, none and one pair for phase 2; in one range nothing crosses.
+    #[test]
+    fn split_counts_cross_pairs_their_owners_and_each_ranges_own_pairs() {
+        let n = 3 * OWNER_BLOCK;
+        let pairs: [(u32, u32); 5] = [(0, 1), (0, 300), (255, 256), (300, 600), (600, 700)];
+        let (i, j): (Vec<u32>, Vec<u32>) = pairs.iter().copied().unzip();
+        let mut row = vec![0u32; n + 1];
+        let mut col_offsets = vec![0u32; n + 1];
+        for &(a, b) in &pairs {
+            row[a as usize + 1] += 1;
+            col_offsets[b as usize + 1] += 1;
+        }
+        for p in 0..n {
+            row[p + 1] += row[p];
+            col_offsets[p + 1] += col_offsets[p];
+        }
+        // Each partner appears once, in slot order.
+        let mut col_entries: Vec<u32> = (0..pairs.len() as u32).collect();
+        col_entries.sort_by_key(|&k| j[k as usize]);
+        let col = (&col_offsets[..], &col_entries[..]);
+        let three = Ranges::split(3, &row, &i, &j, col, None);
+        assert_eq!(three.bounds, [0, OWNER_BLOCK, 2 * OWNER_BLOCK, n]);
+        let c = three.counts(&row);
+        assert_eq!(c, SplitCounts { pairs: 5, cross: 3, cross_owners: 3, own: vec![1, 0, 1] });
+        assert_eq!((c.cross_share(), c.largest_share()), (0.6, 0.5));
+        let one = Ranges::split(1, &row, &i, &j, col, None).counts(&row);
+        assert_eq!(one, SplitCounts { pairs: 5, cross: 0, cross_owners: 0, own: vec![5] });
+        assert_eq!((one.cross_share(), one.largest_share()), (0.0, 1.0));
     }
 
     #[test]
