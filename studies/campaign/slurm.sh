@@ -24,6 +24,7 @@
 #                        300; Slurm may signal up to a minute earlier than asked)
 #   --var KEY=VALUE      a variable of the description (e.g. MUS, SHEAR_S, RATE_HZ), exported
 #                        to every job (repeatable)
+#   --mus "M ..."        the friction sweep's mu_p values (the same as --var MUS="M ...")
 #   --only "NAME ..."    submit only these branches (by name)
 #   --sbatch-arg ARG     one more sbatch argument for every job (repeatable), e.g. --qos=long
 #   --no-build           do not build sim and analyze first (they must exist: SIM, ANALYZE)
@@ -58,6 +59,7 @@ while [ $# -gt 0 ]; do
       esac
       shift
       ;;
+    --mus) need "$@"; export MUS=$2; shift ;;
     --only) need "$@"; only=$2; shift ;;
     --sbatch-arg) need "$@"; extra+=("$2"); shift ;;
     --no-build) build=0 ;;
