@@ -96,15 +96,17 @@ fn resume_of_a_log_without_checkpoint_is_a_clear_error() {
 /// signal), closes the log properly and exits with 130.
 #[test]
 fn sigterm_stops_cleanly_with_checkpoint_and_stop_event() {
-    stops_cleanly_on("-TERM");
+    stops_cleanly_on("-TERM", 1);
 }
 
 #[test]
 fn sigint_stops_cleanly_with_checkpoint_and_stop_event() {
-    stops_cleanly_on("-INT");
+    stops_cleanly_on("-INT", 1);
 }
 
-fn stops_cleanly_on(signal: &str) {
+/// Sends `signal` `times` times to a running box scene and checks the clean stop: exit 130, a
+/// closed log, a stop event of reason signal, and the last checkpoint at the stop event's step.
+fn stops_cleanly_on(signal: &str, times: usize) {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("term.mcap");
     let mut child = sim()
@@ -114,8 +116,11 @@ fn stops_cleanly_on(signal: &str) {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
-    assert!(status.success());
+    for k in 0..times {
+        let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+        // A later signal may find the run already gone.
+        assert!(status.success() || k > 0);
+    }
     let code = child.wait().unwrap().code();
     let (stop, complete) = common::stop_event(&log);
     assert!(complete, "the log must be closed properly");
@@ -129,6 +134,12 @@ fn stops_cleanly_on(signal: &str) {
     assert_eq!(stop.reason, v1::StopReason::Signal as i32, "{}", stop.detail);
     let ck = last_checkpoint(&log).unwrap();
     assert!(ck.step > 0);
+    let mut r = LogReader::open(&log).unwrap().with_topics(&[Topic::Events]);
+    let mut last_event_step = 0;
+    while let Some(m) = r.next_message().unwrap() {
+        last_event_step = r.decode::<v1::Event>(&m).unwrap().step;
+    }
+    assert_eq!(ck.step, last_event_step, "the last checkpoint is the stop's (at the stop event's step)");
 }
 
 /// A log that hits a write error (here the file-size limit of `ulimit -f`, as a full disk
@@ -336,36 +347,7 @@ fn resume_of_an_interrupted_preparation_stops_at_the_prepared_state() {
 /// checkpoint. Repeated SIGTERMs now end as one does; a second Ctrl-C still exits at once.
 #[test]
 fn repeated_sigterm_still_stops_with_a_checkpoint() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("term.mcap");
-    let mut child = sim()
-        .args(["--scene", scene().to_str().unwrap(), "--out", log.to_str().unwrap(), "--quiet"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(300));
-    for _ in 0..3 {
-        let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
-    }
-    let code = child.wait().unwrap().code();
-    let (stop, complete) = common::stop_event(&log);
-    assert!(complete, "the log must be closed properly");
-    if code == Some(0) {
-        return; // finished before the signals on this machine
-    }
-    assert_eq!(code, Some(130));
-    assert_eq!(stop.expect("stop event").reason, v1::StopReason::Signal as i32);
-    let ck = last_checkpoint(&log).unwrap();
-    let events = {
-        let mut r = LogReader::open(&log).unwrap().with_topics(&[Topic::Events]);
-        let mut last_step = 0;
-        while let Some(m) = r.next_message().unwrap() {
-            last_step = r.decode::<v1::Event>(&m).unwrap().step;
-        }
-        last_step
-    };
-    assert_eq!(ck.step, events, "the last checkpoint is the stop's (at the stop event's step)");
+    stops_cleanly_on("-TERM", 3);
 }
 
 /// `sim digest` prints the same digest for bit-identical states (here, one run and the same run
