@@ -160,19 +160,8 @@ fn counts_in_order(rank: &[u32], i: &[u32], j: &[u32], parts: usize) -> SplitCou
         .collect();
     pairs.sort_unstable();
     let (ni, nj): (Vec<u32>, Vec<u32>) = pairs.into_iter().unzip();
-    let (mut row, mut col_offsets) = (vec![0u32; n + 1], vec![0u32; n + 1]);
-    for (&a, &b) in ni.iter().zip(&nj) {
-        row[a as usize + 1] += 1;
-        col_offsets[b as usize + 1] += 1;
-    }
-    for p in 0..n {
-        row[p + 1] += row[p];
-        col_offsets[p + 1] += col_offsets[p];
-    }
-    // By partner, and for each partner in ascending owner (slot) order.
-    let mut col_entries: Vec<u32> = (0..ni.len() as u32).collect();
-    col_entries.sort_by_key(|&k| nj[k as usize]);
-    Ranges::split(parts, &row, &ni, &nj, (&col_offsets, &col_entries), None).counts(&row)
+    let (ranges, row) = Ranges::split_pairs(parts, n, &ni, &nj);
+    ranges.counts(&row)
 }
 
 /// CPU time used by this process so far, all threads, user and system [s] (`/proc/self/stat`;

@@ -144,6 +144,25 @@ impl Ranges {
 
     /// What the split hands each phase of a force evaluation (`row`: the list's rows, as given
     /// to `split`); counted, not timed.
+    /// `split` into `parts` ranges by pair counts of the pairs (`i[k]`, `j[k]`) of `n`
+    /// particles, given in row order (ascending owner, then partner), with their rows and
+    /// by-partner index built here; returns the split and the rows (for `counts`).
+    pub fn split_pairs(parts: usize, n: usize, i: &[u32], j: &[u32]) -> (Self, Vec<u32>) {
+        let (mut row, mut col_offsets) = (vec![0u32; n + 1], vec![0u32; n + 1]);
+        for (&a, &b) in i.iter().zip(j) {
+            row[a as usize + 1] += 1;
+            col_offsets[b as usize + 1] += 1;
+        }
+        for p in 0..n {
+            row[p + 1] += row[p];
+            col_offsets[p + 1] += col_offsets[p];
+        }
+        // By partner, and for each partner in ascending owner (slot) order.
+        let mut col_entries: Vec<u32> = (0..i.len() as u32).collect();
+        col_entries.sort_by_key(|&k| j[k as usize]);
+        (Self::split(parts, &row, i, j, (&col_offsets, &col_entries), None), row)
+    }
+
     pub fn counts(&self, row: &[u32]) -> SplitCounts {
         let own = self
             .bounds
@@ -1279,26 +1298,12 @@ mod tests {
         let n = 3 * OWNER_BLOCK;
         let pairs: [(u32, u32); 5] = [(0, 1), (0, 300), (255, 256), (300, 600), (600, 700)];
         let (i, j): (Vec<u32>, Vec<u32>) = pairs.iter().copied().unzip();
-        let mut row = vec![0u32; n + 1];
-        let mut col_offsets = vec![0u32; n + 1];
-        for &(a, b) in &pairs {
-            row[a as usize + 1] += 1;
-            col_offsets[b as usize + 1] += 1;
-        }
-        for p in 0..n {
-            row[p + 1] += row[p];
-            col_offsets[p + 1] += col_offsets[p];
-        }
-        // Each partner appears once, in slot order.
-        let mut col_entries: Vec<u32> = (0..pairs.len() as u32).collect();
-        col_entries.sort_by_key(|&k| j[k as usize]);
-        let col = (&col_offsets[..], &col_entries[..]);
-        let three = Ranges::split(3, &row, &i, &j, col, None);
+        let (three, row) = Ranges::split_pairs(3, n, &i, &j);
         assert_eq!(three.bounds, [0, OWNER_BLOCK, 2 * OWNER_BLOCK, n]);
         let c = three.counts(&row);
         assert_eq!(c, SplitCounts { pairs: 5, cross: 3, cross_owners: 3, own: vec![1, 0, 1] });
         assert_eq!((c.cross_share(), c.largest_share()), (0.6, 0.5));
-        let one = Ranges::split(1, &row, &i, &j, col, None).counts(&row);
+        let one = Ranges::split_pairs(1, n, &i, &j).0.counts(&row);
         assert_eq!(one, SplitCounts { pairs: 5, cross: 0, cross_owners: 0, own: vec![5] });
         assert_eq!((one.cross_share(), one.largest_share()), (0.0, 1.0));
     }
