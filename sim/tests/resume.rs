@@ -258,6 +258,12 @@ fn set_on_a_running_checkpoint_changes_friction_and_rotation() {
     assert_eq!(slower.mu, 0.2);
 }
 
+/// Runs `cmd` and asserts it succeeded, showing its stderr otherwise.
+fn succeeds(cmd: &mut Command) {
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "{cmd:?}: {}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// The first field of `sim digest LOG`: the state digest of the log's last checkpoint.
 fn digest_of(log: &Path) -> String {
     let o = sim().arg("digest").arg(log).output().unwrap();
@@ -304,8 +310,7 @@ fn resume_of_an_interrupted_preparation_stops_at_the_prepared_state() {
         c.args(["--scene", scene.to_str().unwrap(), "--prepare-only", "--threads", "1", "--quiet", "--out"]).arg(out);
         c
     };
-    let o = prepare(&p("straight.mcap")).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeds(&mut prepare(&p("straight.mcap")));
     assert_eq!(last_checkpoint(&p("straight.mcap")).unwrap().phase, "prepared");
     // Interrupted by SIGTERM (as a batch system's time-limit signal), then resumed.
     let mut child = prepare(&p("cut.mcap")).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
@@ -313,31 +318,16 @@ fn resume_of_an_interrupted_preparation_stops_at_the_prepared_state() {
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     assert_eq!(child.wait().unwrap().code(), Some(130), "the preparation must still be running after 0.4 s");
     assert_eq!(last_checkpoint(&p("cut.mcap")).unwrap().phase, "prepare");
-    let o = sim()
-        .args(["resume", p("cut.mcap").to_str().unwrap(), "--quiet", "--out"])
-        .arg(p("resumed.mcap"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeds(sim().args(["resume", p("cut.mcap").to_str().unwrap(), "--quiet", "--out"]).arg(p("resumed.mcap")));
     assert_eq!(last_checkpoint(&p("resumed.mcap")).unwrap().phase, "prepared");
     assert_eq!(kinds_of_events(&p("resumed.mcap")), ["prepared"], "a resumed preparation must not start shearing");
     assert_eq!(digest_of(&p("resumed.mcap")), digest_of(&p("straight.mcap")));
     // A resume of the finished preparation: no step, the same state, still not sheared.
-    let o = sim()
-        .args(["resume", p("resumed.mcap").to_str().unwrap(), "--quiet", "--out"])
-        .arg(p("again.mcap"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeds(sim().args(["resume", p("resumed.mcap").to_str().unwrap(), "--quiet", "--out"]).arg(p("again.mcap")));
     assert!(kinds_of_events(&p("again.mcap")).is_empty());
     assert_eq!(digest_of(&p("again.mcap")), digest_of(&p("straight.mcap")));
     // A branch of it shears, as before.
-    let o = sim()
-        .args(["--from", p("resumed.mcap").to_str().unwrap(), "--quiet", "--out"])
-        .arg(p("branch.mcap"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeds(sim().args(["--from", p("resumed.mcap").to_str().unwrap(), "--quiet", "--out"]).arg(p("branch.mcap")));
     assert_eq!(last_checkpoint(&p("branch.mcap")).unwrap().phase, "shear");
 }
 
