@@ -9,7 +9,7 @@
 #                                                  t_c/20 (or the committed state
 #                                                  results/paper-cell/mu-0.1-sheared-18s.mcap), then
 #                                                  from it DT_STRETCH_S (default 3 s) at t_c/50
-#                                                  and at t_c/20
+#                                                  and at t_c/20 (DT_ONLY=tc50|tc20: one of them)
 #   studies/paper-cell/branches.sh analyse       analysis outputs of every finished branch into
 #                                                  results/paper-cell/mu-*/ (and of the check's
 #                                                  lead-in), the check into dt-check/, and
@@ -73,8 +73,16 @@ case ${1:-} in
       at20=$(newest "$at20_name")
     fi
     end_shear=$(python3 -c "print($dt_split + $dt_stretch)")
-    branch "$dt50_name" "$at20" --set time.dt_over_tc=0.02 --set split_bottom.shear_time="$end_shear"
-    branch "$dt20_name" "$at20" --set split_bottom.shear_time="$end_shear"
+    # DT_ONLY=tc50 or tc20: that stretch only, so that the two can run at once, one per core
+    # (THREADS=1 each: two 1-thread runs take the 2 cores better than one 2-thread run, 1.76x).
+    case ${DT_ONLY:-both} in
+      tc50 | both) branch "$dt50_name" "$at20" --set time.dt_over_tc=0.02 --set split_bottom.shear_time="$end_shear" ;;
+    esac
+    case ${DT_ONLY:-both} in
+      tc20 | both) branch "$dt20_name" "$at20" --set split_bottom.shear_time="$end_shear" ;;
+      tc50) ;;
+      *) echo "DT_ONLY must be tc50, tc20 or both, not '$DT_ONLY'" >&2; exit 2 ;;
+    esac
     ;;
   analyse)
     # Each finished branch: fields (with the PDFs) and a one-row sweep table over its MSER window,
