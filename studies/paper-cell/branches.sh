@@ -4,7 +4,7 @@
 # time-step check at t_c/50 over one stretch of one of them.
 #
 # Usage (from the repository root):
-#   studies/paper-cell/branches.sh MU [MU ...]   shear each mu_p for SHEAR_S (default 25 s)
+#   studies/paper-cell/branches.sh MU [MU ...]   shear each mu_p for SHEAR_S (default 18 s)
 #   studies/paper-cell/branches.sh dt-check      mu_p = DT_MU (default 0.1) sheared 18 s at
 #                                                  t_c/20 (or the committed state
 #                                                  results/paper-cell/mu-0.1-sheared-18s.mcap), then
@@ -20,8 +20,11 @@
 # (default runs/paper-cell-branches); THREADS (default all cores).
 #
 # `split_bottom.shear_time=S` shears a branch for S seconds from the end of the preparation
-# (t = 1.3495 s): S = 25 as the `sweep` cell's branches at this rate, a quarter turn. Snapshots every 0.25 s. One 25-s branch at t_c/20 is
-# about 1.27e6 steps: about 1.4 h on the 2 cores here when nothing else runs.
+# (t = 1.3495 s). S = 18 (0.18 turn at f_o = 0.01 1/s; the `sweep` cell's branches run 25 s): the
+# mu_p = 0.1 branch is steady from 5.5 s of shearing on (MSER), so 18 s leaves a window of about
+# 12 s, 50 snapshots every 0.25 s, and one branch is about 8.9e5 steps at t_c/20: about 48 min on
+# the 2 cores here at 2 threads, or 84 min at 1 thread, two branches at once (THREADS=1), when
+# nothing else runs.
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 cd "$root"
@@ -34,7 +37,7 @@ THREADS=${THREADS:-$(nproc)}
 NICE=${NICE:-0}
 mkdir -p "$CAMPAIGN_RUNS"
 prepared=results/paper-cell/prepared.mcap
-shear_s=${SHEAR_S:-25}
+shear_s=${SHEAR_S:-18}
 dt_mu=${DT_MU:-0.1}
 dt_stretch=${DT_STRETCH_S:-3}
 dt_split=18 # seconds of shearing before the branch point of the check
