@@ -23,7 +23,8 @@ use plotters::prelude::*;
 
 use crate::analysis::RunResult;
 use crate::cg::{ALL, STRONG, WEAK};
-use crate::pdf::{BIN, Histogram, Pdfs};
+use crate::figure_data::FigureData;
+use crate::pdf::Pdfs;
 
 /// Everything drawn for one μ_p.
 #[derive(Debug)]
@@ -32,12 +33,6 @@ pub struct RunFigures {
     pub pdfs: Pdfs,
     /// The sweep row (`sweep::sweep_row` + PDF summaries).
     pub row: Vec<(String, f64)>,
-}
-
-impl RunFigures {
-    fn get(&self, name: &str) -> f64 {
-        self.row.iter().find(|(k, _)| k == name).map_or(f64::NAN, |(_, v)| *v)
-    }
 }
 
 const FONT: &str = "sans-serif";
@@ -98,28 +93,23 @@ fn range(values: impl Iterator<Item = f64>, from_zero: bool) -> (f64, f64) {
 }
 
 /// Band bins of a run: (p, value) for `q`.
-fn band_points(r: &RunResult, q: impl Fn(&crate::fields::BinFields) -> f64) -> Vec<(f64, f64)> {
-    r.fields
+fn band_points(r: &FigureData, q: impl Fn(&crate::figure_data::MapBin) -> f64) -> Vec<(f64, f64)> {
+    r.bins
         .iter()
-        .zip(&r.band)
-        .filter(|(_, b)| **b)
-        .map(|(f, _)| (f.net[ALL].p_pa, q(f)))
+        .filter(|b| b.in_band)
+        .map(|b| (b.p_pa[ALL], q(b)))
         .filter(|(x, y)| x.is_finite() && y.is_finite())
         .collect()
 }
 
-fn fig2<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[RunFigures], fabric: bool) -> Res
+fn fig2<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[FigureData], fabric: bool) -> Res
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
-    let q = |net: usize| {
-        move |f: &crate::fields::BinFields| if fabric { f.net[net].f_dev } else { f.net[net].sigma_dev_pa }
-    };
-    let all: Vec<(f64, f64)> = runs
-        .iter()
-        .flat_map(|r| [ALL, WEAK, STRONG].into_iter().flat_map(move |n| band_points(&r.res, q(n))))
-        .collect();
+    let q = |net: usize| move |b: &crate::figure_data::MapBin| if fabric { b.f_dev[net] } else { b.sigma_dev_pa[net] };
+    let all: Vec<(f64, f64)> =
+        runs.iter().flat_map(|r| [ALL, WEAK, STRONG].into_iter().flat_map(move |n| band_points(r, q(n)))).collect();
     let (x0, x1) = range(all.iter().map(|p| p.0), true);
     let (y0, y1) = range(all.iter().map(|p| p.1), true);
     let (title, ylab) = if fabric {
@@ -140,18 +130,18 @@ where
     chart.configure_mesh().x_desc("pressure p [Pa]").y_desc(ylab).label_style((FONT, 14)).draw().map_err(err)?;
     for (k, r) in runs.iter().enumerate() {
         let c = colour(k);
-        let strong = band_points(&r.res, q(STRONG));
+        let strong = band_points(r, q(STRONG));
         chart.draw_series(strong.iter().map(|&(x, y)| Circle::new((x, y), 4, c.filled()))).map_err(err)?;
-        let weak = band_points(&r.res, q(WEAK));
+        let weak = band_points(r, q(WEAK));
         chart.draw_series(weak.iter().map(|&(x, y)| TriangleMarker::new((x, y), 5, c.stroke_width(1)))).map_err(err)?;
-        let whole = band_points(&r.res, q(ALL));
+        let whole = band_points(r, q(ALL));
         chart.draw_series(whole.iter().map(|&(x, y)| Cross::new((x, y), 4, c.stroke_width(1)))).map_err(err)?;
     }
     let text = |s: &str, x: i32, y: i32| side.draw_text(s, &(FONT, 14).into_text_style(&side), (x, y));
     let mut y = 20;
     for (k, r) in runs.iter().enumerate() {
         side.draw(&Circle::new((14, y + 7), 5, colour(k).filled())).map_err(err)?;
-        text(&mu_label(r.res.index.mu), 28, y).map_err(err)?;
+        text(&mu_label(r.mu), 28, y).map_err(err)?;
         y += 22;
     }
     y += 14;
@@ -170,7 +160,7 @@ fn mu_x(mu: f64) -> f64 {
     mu.max(1e-3)
 }
 
-fn fig3<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[RunFigures], fabric: bool) -> Res
+fn fig3<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, runs: &[FigureData], fabric: bool) -> Res
 where
     DB::ErrorType: 'static,
 {
@@ -205,7 +195,7 @@ where
         let c = [BLACK, RED, BLUE][k];
         let pts: Vec<(f64, f64, f64)> = runs
             .iter()
-            .map(|r| (mu_x(r.res.index.mu), r.get(name), r.get(&format!("{name}_se"))))
+            .map(|r| (mu_x(r.mu), r.get(name), r.get(&format!("{name}_se"))))
             .filter(|p| p.1.is_finite())
             .collect();
         chart
@@ -234,11 +224,7 @@ where
     Ok(())
 }
 
-fn pdf_points(h: &Histogram) -> Vec<(f64, f64)> {
-    (0..h.counts.len()).filter(|&k| h.counts[k] > 0.0).map(|k| ((k as f64 + 0.5) * BIN, h.pdf(k).0)).collect()
-}
-
-/// One PDF figure, lines given as (label, colour, histogram): the linear chart on the left and
+/// One PDF figure, lines given as (label, colour, (f*, P) of the non-empty bins): the linear chart on the left and
 /// the log-linear one (the paper's inset) beside it on the right, so that neither covers the
 /// other; the legend sits in the log-linear chart's lower left corner, which the curves (all
 /// falling from P ≈ 1 at small f*) leave empty.
@@ -246,14 +232,14 @@ fn pdf_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     xlab: &str,
-    lines: &[(String, RGBColor, &Histogram)],
+    lines: &[(String, RGBColor, &[(f64, f64)])],
     font: u32,
 ) -> Res
 where
     DB::ErrorType: 'static,
 {
-    let pts: Vec<Vec<(f64, f64)>> = lines.iter().map(|l| pdf_points(l.2)).collect();
-    let (_, y1) = range(pts.iter().flatten().map(|p| p.1), true);
+    let pts: Vec<&[(f64, f64)]> = lines.iter().map(|l| l.2).collect();
+    let (_, y1) = range(pts.iter().flat_map(|p| p.iter()).map(|p| p.1), true);
     let body = area.titled(title, (FONT, font + 5)).map_err(err)?;
     let (w, _) = body.dim_in_pixel();
     let (left, right) = body.split_horizontally((w as f64 * 0.56) as u32);
@@ -267,7 +253,7 @@ where
     for (l, p) in lines.iter().zip(&pts) {
         chart.draw_series(LineSeries::new(p.iter().copied(), l.1.stroke_width(2))).map_err(err)?;
     }
-    let ymin = pts.iter().flatten().map(|p| p.1).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
+    let ymin = pts.iter().flat_map(|p| p.iter()).map(|p| p.1).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
     let ymin = if ymin.is_finite() { ymin.max(y1 * 1e-6) } else { 1e-4 };
     let mut c2 = ChartBuilder::on(&right)
         .margin(8)
@@ -303,7 +289,7 @@ where
 /// Which PDF figure: (set index, component index).
 fn fig_pdf<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    runs: &[RunFigures],
+    runs: &[FigureData],
     set: usize,
     comp: usize,
     title: &str,
@@ -312,11 +298,11 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
-    let lines: Vec<(String, RGBColor, &Histogram)> = runs
+    let lines: Vec<(String, RGBColor, &[(f64, f64)])> = runs
         .iter()
         .enumerate()
-        .filter(|(_, r)| r.pdfs.window[0][set][comp].n > 0.0)
-        .map(|(k, r)| (mu_label(r.res.index.mu), colour(k), &r.pdfs.window[0][set][comp]))
+        .filter(|(_, r)| !r.pdf[set][comp].is_empty())
+        .map(|(k, r)| (mu_label(r.mu), colour(k), r.pdf[set][comp].as_slice()))
         .collect();
     let xlab = if comp == 0 { "f_n* = f_n / <f_n>" } else { "f_t* = f_t / <f_t>" };
     pdf_chart(root, title, xlab, &lines, 14)?;
@@ -326,7 +312,7 @@ where
 
 fn fig_directions<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    runs: &[RunFigures],
+    runs: &[FigureData],
     comp: usize,
     title: &str,
 ) -> Res
@@ -334,7 +320,7 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
-    let shown: Vec<&RunFigures> = runs.iter().filter(|r| r.pdfs.window[0][0][comp].n > 0.0).collect();
+    let shown: Vec<&FigureData> = runs.iter().filter(|r| !r.pdf[0][comp].is_empty()).collect();
     let (title_area, body) = root.split_vertically(36);
     title_area.titled(title, (FONT, 20)).map_err(err)?;
     if shown.is_empty() {
@@ -347,14 +333,14 @@ where
     let rows = shown.len().div_ceil(cols);
     let panels = body.split_evenly((rows, cols));
     for (r, panel) in shown.iter().zip(panels.iter()) {
-        let w = &r.pdfs.window[0];
+        let w = &r.pdf;
         let lines = vec![
-            ("compressive".to_owned(), RED, &w[1][comp]),
-            ("tensile".to_owned(), BLUE, &w[2][comp]),
-            ("overall".to_owned(), GREEN, &w[0][comp]),
+            ("compressive".to_owned(), RED, w[1][comp].as_slice()),
+            ("tensile".to_owned(), BLUE, w[2][comp].as_slice()),
+            ("overall".to_owned(), GREEN, w[0][comp].as_slice()),
         ];
         let xlab = if comp == 0 { "f_n*" } else { "f_t*" };
-        pdf_chart(panel, &mu_label(r.res.index.mu), xlab, &lines, 11)?;
+        pdf_chart(panel, &mu_label(r.mu), xlab, &lines, 11)?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -365,22 +351,18 @@ fn colour_map(x: f64) -> RGBColor {
     RGBColor(r, g, b)
 }
 
-fn band_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunFigures) -> Res
+fn band_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &FigureData) -> Res
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
-    let r = &run.res;
     let g = &r.grid;
     let mm = 1e3;
     let (main, bar) = root.split_horizontally(root.dim_in_pixel().0 - 110);
-    let (r0, r1) = (g.r0 * mm, (g.r0 + g.nr as f64 * g.dr) * mm);
-    let (z0, z1) = (g.z0 * mm, (g.z0 + g.nz as f64 * g.dz) * mm);
+    let (r0, r1) = (g.r0_m * mm, (g.r0_m + g.nr as f64 * g.dr_m) * mm);
+    let (z0, z1) = (g.z0_m * mm, (g.z0_m + g.nz as f64 * g.dz_m) * mm);
     let mut chart = ChartBuilder::on(&main)
-        .caption(
-            format!("ω/Ω in the (r, z) bins, {}; R_c(z) (white), band bins outlined", mu_label(r.index.mu)),
-            (FONT, 18),
-        )
+        .caption(format!("ω/Ω in the (r, z) bins, {}; R_c(z) (white), band bins outlined", mu_label(r.mu)), (FONT, 18))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(55)
@@ -394,22 +376,23 @@ where
         .label_style((FONT, 14))
         .draw()
         .map_err(err)?;
+    let rect = |f: &crate::figure_data::MapBin| {
+        let (a, b) = ((g.r0_m + f.i as f64 * g.dr_m) * mm, (g.z0_m + f.k as f64 * g.dz_m) * mm);
+        [(a, b), (a + g.dr_m * mm, b + g.dz_m * mm)]
+    };
+    // Unfilled bins have no ω/Ω (NaN).
     chart
-        .draw_series(r.fields.iter().filter(|f| f.filled && f.omega_over_drive.is_finite()).map(|f| {
-            let (i, k) = g.ik(f.bin);
-            let (a, b) = ((g.r0 + i as f64 * g.dr) * mm, (g.z0 + k as f64 * g.dz) * mm);
-            Rectangle::new([(a, b), (a + g.dr * mm, b + g.dz * mm)], colour_map(f.omega_over_drive).filled())
-        }))
+        .draw_series(
+            r.bins
+                .iter()
+                .filter(|f| f.omega_over_drive.is_finite())
+                .map(|f| Rectangle::new(rect(f), colour_map(f.omega_over_drive).filled())),
+        )
         .map_err(err)?;
     chart
-        .draw_series(r.fields.iter().filter(|f| r.band[f.bin]).map(|f| {
-            let (i, k) = g.ik(f.bin);
-            let (a, b) = ((g.r0 + i as f64 * g.dr) * mm, (g.z0 + k as f64 * g.dz) * mm);
-            Rectangle::new([(a, b), (a + g.dr * mm, b + g.dz * mm)], BLACK.stroke_width(2))
-        }))
+        .draw_series(r.bins.iter().filter(|f| f.in_band).map(|f| Rectangle::new(rect(f), BLACK.stroke_width(2))))
         .map_err(err)?;
-    let centres: Vec<(f64, f64)> =
-        (0..g.nz).filter_map(|k| r.fits[k].map(|f| (f.r_c_m * mm, g.z_center(k) * mm))).collect();
+    let centres: Vec<(f64, f64)> = r.centres_m.iter().map(|&(rc, z)| (rc * mm, z * mm)).collect();
     chart.draw_series(LineSeries::new(centres.iter().copied(), WHITE.stroke_width(2))).map_err(err)?;
     chart.draw_series(centres.iter().map(|&p| Circle::new(p, 4, WHITE.filled()))).map_err(err)?;
     colour_bar(&bar)?;
@@ -602,8 +585,8 @@ macro_rules! both {
     }};
 }
 
-/// Draws every figure into `dir`; returns the files written.
-pub fn draw_all(runs: &[RunFigures], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+/// Draws Figs. 2–8 and every run's ω/Ω band map into `dir`; returns the files written.
+pub fn draw_all(runs: &[FigureData], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     register_font();
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut out = Vec::new();
@@ -642,8 +625,19 @@ pub fn draw_all(runs: &[RunFigures], dir: &Path) -> anyhow::Result<Vec<PathBuf>>
         "Fig. 8: P(f_t*) compressive (red), tensile (blue), overall (green)"
     ));
     for r in runs {
-        let name = format!("band-map-mu-{}", r.res.index.mu);
+        let name = format!("band-map-mu-{}", r.mu);
         both!(dir, name, (900u32, 520u32), out, |root| band_map(&root, r));
+    }
+    Ok(out)
+}
+
+/// Draws every run's particle views (`band-views-mu-X`, the last snapshot of its window, read
+/// from its logs) into `dir`; returns the files written.
+pub fn draw_views(runs: &[RunFigures], dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    register_font();
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut out = Vec::new();
+    for r in runs {
         let snap = last_snapshot(&r.res)?;
         let name = format!("band-views-mu-{}", r.res.index.mu);
         both!(dir, name, (1400u32, 640u32), out, |root| band_views(&root, r, &snap));

@@ -9,6 +9,7 @@ pub mod classify;
 pub mod colormap;
 pub mod export;
 pub mod fields;
+pub mod figure_data;
 pub mod figures;
 pub mod grid;
 pub mod info;

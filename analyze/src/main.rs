@@ -26,6 +26,7 @@ use shearcell_proto::LONG_VERSION;
 ///   analyze fields run.mcap --out fields/          coarse-grained fields and the shear band
 ///   analyze sweep runs/mu-*.mcap --out sweep/       one row per friction coefficient
 ///   analyze figures runs/mu-*.mcap --out figures/   Figs. 2-8 and omega/Omega maps (PNG, SVG)
+///   analyze figures --tables res/mu-* --out figures/  the same from committed tables (no logs)
 ///   analyze rerun run.mcap --out run.rrd            3D recording (build with --features rerun)
 ///   analyze vtk run.mcap --out vtk/                 VTK files and .pvd series for ParaView
 #[derive(Debug, Parser)]
@@ -214,10 +215,18 @@ enum Command {
     /// along the strain-rate eigendirections, each linear beside log-linear), an omega/Omega map
     /// of the (r, z) bins and a view of the particles (from above, an (r, z) slice) for every
     /// mu_p. Text uses the bundled DejaVu Sans (no system fonts).
+    ///
+    /// With `--tables DIR...` instead of logs, the figures come from the committed tables of
+    /// each run (DIR holds fields.csv, band.csv and pdf.csv of `analyze fields --pdf` and
+    /// sweep/sweep.csv of `analyze sweep`), the same to the byte as from its logs, without the
+    /// particle views (they need a snapshot).
     Figures {
         /// Logs (grouped into runs by (mu_p, dt) as for `sweep`).
-        #[arg(required = true)]
+        #[arg(required_unless_present = "tables", conflicts_with = "tables")]
         logs: Vec<PathBuf>,
+        /// Analysis folders of runs (one per mu_p) to draw from instead of logs.
+        #[arg(long, num_args = 1.., value_name = "DIR")]
+        tables: Vec<PathBuf>,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -508,16 +517,32 @@ fn real_main() -> anyhow::Result<()> {
             print!("{table}");
             eprintln!("analyze: wrote {}/sweep.csv, sweep.parquet, sweep.txt", out.display());
         }
-        Command::Figures { logs, out, analysis } => {
-            let opts = analysis.options()?;
-            let mut runs = Vec::new();
-            for res in sweep::sweep(&logs, &opts)? {
-                let pdfs = shearcell_analyze::pdf::compute(&res, &opts, &thetas(analysis.theta_c))?;
-                let mut row = sweep::sweep_row(&res);
-                row.extend(shearcell_analyze::pdf::summary(&pdfs, 0));
-                runs.push(shearcell_analyze::figures::RunFigures { res, pdfs, row });
+        Command::Figures { logs, tables, out, analysis } => {
+            use shearcell_analyze::figure_data::FigureData;
+            use shearcell_analyze::figures::{RunFigures, draw_all, draw_views};
+            let mut files = Vec::new();
+            if tables.is_empty() {
+                let opts = analysis.options()?;
+                let mut runs = Vec::new();
+                for res in sweep::sweep(&logs, &opts)? {
+                    let pdfs = shearcell_analyze::pdf::compute(&res, &opts, &thetas(analysis.theta_c))?;
+                    let mut row = sweep::sweep_row(&res);
+                    row.extend(shearcell_analyze::pdf::summary(&pdfs, 0));
+                    runs.push(RunFigures { res, pdfs, row });
+                }
+                let data: Vec<FigureData> = runs.iter().map(FigureData::from_run).collect::<anyhow::Result<_>>()?;
+                files.extend(draw_all(&data, &out)?);
+                files.extend(draw_views(&runs, &out)?);
+            } else {
+                let mut data: Vec<FigureData> =
+                    tables.iter().map(|d| FigureData::from_tables(d, None)).collect::<anyhow::Result<_>>()?;
+                // As from logs: one run per mu_p, in increasing mu_p.
+                data.sort_by(|a, b| a.mu.total_cmp(&b.mu));
+                if let Some(w) = data.windows(2).find(|w| w[0].mu == w[1].mu) {
+                    anyhow::bail!("--tables: two folders with mu_p = {} (one run per mu_p)", w[0].mu);
+                }
+                files.extend(draw_all(&data, &out)?);
             }
-            let files = shearcell_analyze::figures::draw_all(&runs, &out)?;
             eprintln!("analyze: wrote {} figure files to {}", files.len(), out.display());
         }
         Command::Rerun { logs, out, snapshots, color, strong, cutaway } => {

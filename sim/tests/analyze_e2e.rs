@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use shearcell_analyze::analysis::Options;
-use shearcell_analyze::figures::{RunFigures, draw_all};
+use shearcell_analyze::figure_data::FigureData;
+use shearcell_analyze::figures::{RunFigures, draw_all, draw_views};
 use shearcell_analyze::{pdf, sweep, tables};
 
 fn sim(args: &[&str]) {
@@ -82,7 +83,9 @@ fn demo_logs_to_sweep_table_and_figures() {
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 3, "header and two rows");
     assert!(text.starts_with("mu_p,dt_s,tc_over_dt,snapshots,") && std::fs::metadata(&parquet).unwrap().len() > 1000);
-    let files = draw_all(&runs, &dir.path().join("figures")).unwrap();
+    let data: Vec<FigureData> = runs.iter().map(|r| FigureData::from_run(r).unwrap()).collect();
+    let mut files = draw_all(&data, &dir.path().join("figures")).unwrap();
+    files.extend(draw_views(&runs, &dir.path().join("figures")).unwrap());
     assert_eq!(files.len(), 2 * (9 + 2 * 2));
     for f in &files {
         let name = f.file_name().unwrap().to_str().unwrap();
@@ -106,6 +109,48 @@ fn demo_logs_to_sweep_table_and_figures() {
     }
     analyze_run_mcap_pdf_as_typed(dir.path(), &dir.path().join("mu-0.5.mcap"));
     tables_match_the_committed_reference(dir.path(), t_shear + 0.1);
+    figures_from_the_tables_are_the_figures_from_the_logs(dir.path(), t_shear + 0.1);
+}
+
+/// `analyze figures --tables` on each branch's analysis folder (fields, band and PDF tables and
+/// its sweep row, as results/paper-cell/mu-*/ holds them) draws every figure that `analyze
+/// figures` draws from the logs, the same to the byte (PNG and SVG), and leaves out the particle
+/// views, which need a snapshot.
+fn figures_from_the_tables_are_the_figures_from_the_logs(dir: &Path, from_time: f64) {
+    let exe = Path::new(env!("CARGO_BIN_EXE_sim")).with_file_name(format!("analyze{}", std::env::consts::EXE_SUFFIX));
+    let from = format!("{from_time}");
+    let run = |args: &[&str]| {
+        let o = Command::new(&exe).args(args).current_dir(dir).output().unwrap();
+        assert!(o.status.success(), "analyze {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    for mu in ["0", "0.5"] {
+        let (log, out) = (format!("mu-{mu}.mcap"), format!("tables-mu-{mu}"));
+        run(&["fields", &log, "--pdf", "--from-time", &from, "--out", &out]);
+        run(&["sweep", &log, "--from-time", &from, "--out", &format!("{out}/sweep")]);
+    }
+    run(&["figures", "mu-0.5.mcap", "mu-0.mcap", "--from-time", &from, "--out", "fig-logs"]);
+    run(&["figures", "--tables", "tables-mu-0.5", "tables-mu-0", "--out", "fig-tables"]);
+    let names = |sub: &str| {
+        let mut v: Vec<String> = std::fs::read_dir(dir.join(sub))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let (from_logs, from_tables) = (names("fig-logs"), names("fig-tables"));
+    let expected: Vec<String> = from_logs.iter().filter(|n| !n.starts_with("band-views")).cloned().collect();
+    assert_eq!(from_tables, expected, "the figures from the tables are those from the logs but the views");
+    assert_eq!(from_tables.len(), 2 * (9 + 2));
+    for name in &from_tables {
+        let read = |sub: &str| std::fs::read(dir.join(sub).join(name)).unwrap();
+        assert!(read("fig-logs") == read("fig-tables"), "{name}: differs between logs and tables");
+    }
+    // A folder without its tables is named with the file it lacks.
+    let o =
+        Command::new(&exe).args(["figures", "--tables", "fig-logs", "--out", "x"]).current_dir(dir).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("fig-logs/fields.csv"), "{err}");
 }
 
 /// Where the reference tables of the demo branches live: written 2026-12-21 by the analysis whose

@@ -12,8 +12,9 @@
 #                                                  and at t_c/20 (DT_ONLY=tc50|tc20: one of them)
 #   studies/paper-cell/branches.sh analyse       analysis outputs of every finished branch into
 #                                                  results/paper-cell/mu-*/ (and of the check's
-#                                                  lead-in), the check into dt-check/, and
-#                                                  side-by-side.md
+#                                                  lead-in), the check into dt-check/,
+#                                                  side-by-side.md and the paper's figures from
+#                                                  those tables into figures/
 #
 # Every step is idempotent and resumable (studies/campaign/campaign.sh: a `.done` marker per step;
 # an interrupted step continues with `sim resume` from its newest checkpoint). Logs in RUNS
@@ -117,7 +118,7 @@ case ${1:-} in
           # shellcheck disable=SC2046
           analyse_one "$out/$name" $(campaign_logs "$name")
           ;;
-        mu-*.*) ;;
+        mu-*.stretch-*) ;; # the dt check's stretches: analysed over their common window below
         *)
           # shellcheck disable=SC2046
           analyse_one "$out/$name" $(campaign_logs "$name")
@@ -134,6 +135,23 @@ case ${1:-} in
       python3 studies/paper-cell/dt_check.py "$out/dt-check" > "$out/dt-check/README.md"
     fi
     python3 studies/paper-cell/side_by_side.py "$out" results/friction-sweep > "$out/side-by-side.md"
+    # The paper's figures from the branches' tables (no logs needed): one folder per mu_p, the
+    # lead-in's where its mu_p has no branch folder of its own.
+    dirs=()
+    for d in "$out"/mu-*/; do
+      d=${d%/}
+      [ -e "$d/sweep/sweep.csv" ] && [ -e "$d/pdf.csv" ] || continue
+      case $(basename "$d") in
+        *.stretch-*) continue ;;
+        *.sheared-*) [ -d "${d%.sheared-*}" ] && continue ;;
+      esac
+      dirs+=("$d")
+    done
+    if [ ${#dirs[@]} -gt 0 ]; then
+      rm -rf "$out/figures"
+      "$ANALYZE" figures --tables "${dirs[@]}" --out "$out/figures" > /dev/null
+      campaign_log "figures of ${dirs[*]} -> $out/figures"
+    fi
     ;;
   '' | -h | --help)
     sed -n '2,26p' "$0"

@@ -14,8 +14,8 @@ from observables import BAND, fmt, num, read_rows, value_se, z_score  # noqa: E4
 paper_dir, sweep_dir = Path(sys.argv[1]), Path(sys.argv[2])
 sweep = {num(r["mu_p"]): r for r in read_rows(sweep_dir / "sweep.csv")}
 paper = {}
-# The branches (mu-M/); a branch's dt-check lead-in (mu-M.sheared-18s/) stands in for it until the
-# branch itself has run, and the table says so.
+# The branches (mu-M/); the dt check's lead-in (mu-M.sheared-18s/) is the branch of its mu_p (the
+# same --set values as `branches.sh M` with the default 18 s), used where mu-M/ has not run.
 lead_in = set()
 for f in sorted(paper_dir.glob("mu-*/sweep/sweep.csv"), key=lambda p: ".sheared-" in str(p), reverse=True):
     r = read_rows(f)[0]
@@ -43,8 +43,8 @@ for m in mus:
     print(f"## μ_p = {m:g}\n")
     if m in lead_in:
         print(
-            "Preliminary: the paper cell here is the dt check's lead-in (`mu-%g.sheared-18s/`), the branch"
-            " sheared for 18 s only, not the 25 s of the sweep cell's.\n" % m
+            "The paper cell's branch here is the dt check's lead-in (`mu-%g.sheared-18s/`): the same"
+            " settings as `branches.sh %g`, sheared 18 s.\n" % (m, m)
         )
     print(
         f"Windows: paper {float(p['window_from_s']):.2f}–{float(p['window_to_s']):.2f} s ({int(float(p['snapshots']))} snapshots,"
@@ -61,5 +61,8 @@ for m in mus:
         rel = (b / a - 1) if a else math.nan
         print(f"| {label} | {fmt(a, sa)} | {fmt(b, sb)} | {rel:+.1%} | {z_score(a, sa, b, sb):+.1f} |")
     print()
-print("Lengths (R_c, W) scale with the cell: the paper cell is twice the sweep cell's size.\n")
+print(
+    "Lengths (R_c, W) scale with the cell: the paper cell is twice the sweep cell's size. The paper"
+    " cell's branches are sheared 18 s, the sweep cell's 25 s; both windows are steady (MSER).\n"
+)
 print("Command: `studies/paper-cell/branches.sh analyse`.")
