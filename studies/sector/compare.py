@@ -1,0 +1,54 @@
+#!/usr/bin/env python3
+"""The sweep cell in a 90° sector against the same cell in its 60° sector: every band observable
+for the μ_p both have, with block errors and the difference in units of the combined error.
+
+Usage: compare.py SECTOR_DIR SWEEP_DIR   (SECTOR_DIR/mu-M/sweep/sweep.csv, SWEEP_DIR/sweep.csv)
+"""
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent.parent / "paper-cell"))
+from observables import BAND, fmt, num, read_rows, value_se, z_score  # noqa: E402
+
+wide_dir, sweep_dir = Path(sys.argv[1]), Path(sys.argv[2])
+sweep = {num(r["mu_p"]): r for r in read_rows(sweep_dir / "sweep.csv")}
+wide = {}
+for f in sorted(wide_dir.glob("mu-*/sweep/sweep.csv")):
+    r = read_rows(f)[0]
+    wide[num(r["mu_p"])] = r
+mus = sorted(m for m in wide if m in sweep)
+
+print("# The sector: the sweep cell at 90° against 60°, band observables\n")
+print(
+    "60°: the `sweep` preset (2938 particles), its branches at f_o = 0.01 1/s, 25 s, t_c/50"
+    " (`results/friction-sweep/`). 90°: the same cell opened to the paper's sector with 1.5 times"
+    " the particles (`studies/sector/sweep-90.toml`, 4407 particles), its own preparation, the same"
+    " branch settings (`results/sector/mu-*/`). Both over their MSER windows with the default bins"
+    " and band criterion. Each cell: value ± block error; Δ/σ = (90° − 60°) over the two errors"
+    " combined. The two are different packings: part of any difference is the spread between"
+    " preparations, not the sector.\n"
+)
+if not mus:
+    print("No μ_p has both a 90° branch and a 60° branch yet.")
+    sys.exit(0)
+for m in mus:
+    w, s = wide[m], sweep[m]
+    print(f"## μ_p = {m:g}\n")
+    print(
+        f"Windows: 60° {float(s['window_from_s']):.2f}–{float(s['window_to_s']):.2f} s"
+        f" ({int(float(s['snapshots']))} snapshots, {int(float(s['band_bins']))} band bins);"
+        f" 90° {float(w['window_from_s']):.2f}–{float(w['window_to_s']):.2f} s"
+        f" ({int(float(w['snapshots']))} snapshots, {int(float(w['band_bins']))} band bins).\n"
+    )
+    print("| quantity | 60° | 90° | 90° / 60° − 1 | Δ/σ |")
+    print("| --- | --- | --- | --- | --- |")
+    for col, label in BAND:
+        a, sa = value_se(s, col)
+        b, sb = value_se(w, col)
+        if not (math.isfinite(a) or math.isfinite(b)):
+            continue
+        rel = (b / a - 1) if a else math.nan
+        print(f"| {label} | {fmt(a, sa)} | {fmt(b, sb)} | {rel:+.1%} | {z_score(a, sa, b, sb):+.1f} |")
+    print()
+print("Command: `THREADS=1 studies/campaign/local.sh studies/sector/campaign.sh`.")
