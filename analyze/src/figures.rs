@@ -224,6 +224,9 @@ where
     Ok(())
 }
 
+/// One curve of a PDF figure: its label, its colour and the (f*, P) of its non-empty bins.
+type PdfLine<'a> = (String, RGBColor, &'a [(f64, f64)]);
+
 /// One PDF figure, lines given as (label, colour, (f*, P) of the non-empty bins): the linear chart on the left and
 /// the log-linear one (the paper's inset) beside it on the right, so that neither covers the
 /// other; the legend sits in the log-linear chart's lower left corner, which the curves (all
@@ -232,7 +235,7 @@ fn pdf_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     xlab: &str,
-    lines: &[(String, RGBColor, &[(f64, f64)])],
+    lines: &[PdfLine<'_>],
     font: u32,
 ) -> Res
 where
@@ -298,7 +301,7 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
-    let lines: Vec<(String, RGBColor, &[(f64, f64)])> = runs
+    let lines: Vec<PdfLine<'_>> = runs
         .iter()
         .enumerate()
         .filter(|(_, r)| !r.pdf[set][comp].is_empty())
