@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use shearcell_proto::{LogReader, Topic, v1};
 
@@ -15,6 +15,17 @@ fn scene() -> PathBuf {
 
 fn sim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_sim"))
+}
+
+/// How many checkpoints a (possibly cut-off, possibly still growing) log holds.
+fn checkpoint_count(log: &Path) -> usize {
+    let Ok(r) = LogReader::open(log) else { return 0 };
+    let mut r = r.with_topics(&[Topic::Checkpoint]);
+    let mut n = 0;
+    while let Ok(Some(_)) = r.next_message() {
+        n += 1;
+    }
+    n
 }
 
 /// The last checkpoint in a (possibly cut-off) log, if any.
@@ -46,7 +57,10 @@ fn sigkill_at_several_points_then_resume_is_bit_identical() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let reference = last_checkpoint(&straight).unwrap();
     let mut resumed_from = Vec::new();
-    for (k, delay_ms) in [150u64, 400, 700, 1000].into_iter().enumerate() {
+    // Each run is killed once its log holds a given number of checkpoints (of 16), found by
+    // polling the log: on a loaded machine a fixed delay may kill every run before its first
+    // checkpoint (a 1000-ms kill did, beside two simulations, at nice 10).
+    for (k, checkpoints) in [1usize, 4, 8, 12].into_iter().enumerate() {
         let killed = dir.path().join(format!("killed{k}.mcap"));
         let mut child = sim()
             .args(["--scene", scene().to_str().unwrap(), "--out", killed.to_str().unwrap(), "--quiet"])
@@ -54,7 +68,13 @@ fn sigkill_at_several_points_then_resume_is_bit_identical() {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        std::thread::sleep(Duration::from_millis(delay_ms));
+        let deadline = Instant::now() + Duration::from_secs(300);
+        while checkpoint_count(&killed) < checkpoints
+            && child.try_wait().unwrap().is_none()
+            && Instant::now() < deadline
+        {
+            std::thread::sleep(Duration::from_millis(5));
+        }
         let _ = child.kill(); // SIGKILL on Unix; the run may also have finished already
         let _ = child.wait();
         let Some(ck) = last_checkpoint(&killed) else { continue };
@@ -68,7 +88,7 @@ fn sigkill_at_several_points_then_resume_is_bit_identical() {
         assert_eq!(
             bits(&end),
             bits(&reference),
-            "kill after {delay_ms} ms (checkpoint at step {}) did not resume bit for bit",
+            "kill after {checkpoints} checkpoints (the last at step {}) did not resume bit for bit",
             ck.step
         );
         resumed_from.push(ck.step);
