@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 use shearcell_sim::branch;
 use shearcell_sim::config::{SceneSpec, load_scene_file, parse_scene};
 use shearcell_sim::output::{McapSink, Sink};
-use shearcell_sim::protocol::run_split_bottom;
+use shearcell_sim::protocol::{phase_end_step, rebase_phase_to_dt, run_split_bottom};
 use shearcell_sim::run::{RunOptions, Schedule, run};
 use shearcell_sim::scene::{self, DEFAULT_SCENE, EMBEDDED};
 use shearcell_sim::snapshot;
@@ -337,6 +337,7 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         snapshot::restore(&mut sim, &p.checkpoint)
             .map_err(|e| anyhow::anyhow!("{}: cannot branch: {e}", p.path.display()))?;
         branch::apply_to_restored(&mut sim, &spec);
+        rebase_phase_to_dt(&mut sim, p.scene.dt_s);
         scene_msg.parent_log = p.path.display().to_string();
         scene_msg.parent_checkpoint_time_s = p.checkpoint.time_s;
     }
@@ -364,7 +365,8 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
     signal_hook::flag::register(signal_hook::consts::SIGXFSZ, Arc::new(AtomicBool::new(false)))?;
     let schedule = Schedule::from_spec(&spec.output, sim.dt);
     let opts = RunOptions {
-        end_step: (spec.end_time / sim.dt).round() as u64,
+        // A single-phase scene's run is its one phase (from step 0, unless a branch changed dt).
+        end_step: phase_end_step(&sim, spec.end_time),
         progress: !args.quiet,
         stop: Some(stop),
         max_overlap_ratio: args.max_overlap,

@@ -27,6 +27,32 @@ pub const SHEAR: &str = "shear";
 /// Interval of the settling check [s].
 const SETTLE_CHECK_S: f64 = 0.005;
 
+/// The step at which `duration_s` seconds of the current phase have run: counted from
+/// `phase_start_step` at the current dt, less what ran before it at another dt
+/// (`phase_elapsed_before_s`; at a negative remainder, the phase is over at `phase_start_step`).
+/// For a phase that ran at one dt this is `phase_start_step + round(duration_s / dt)`, to the bit.
+pub fn phase_end_step(sim: &Simulation, duration_s: f64) -> u64 {
+    let remaining_s = duration_s - sim.phase_elapsed_before_s;
+    // `as u64` saturates: a negative remainder gives 0 steps.
+    sim.phase_start_step + (remaining_s / sim.dt).round() as u64
+}
+
+/// After a branch restored a checkpoint taken at `parent_dt` into a simulation at another dt:
+/// the steps of the phase so far are turned into seconds (`phase_elapsed_before_s`) and the
+/// phase's step count starts again at the branch point, so that `phase_end_step` still ends the
+/// phase (preparation, shearing, or a single-phase scene's run) after its duration in seconds.
+/// Without this the end, counted in steps from the phase start, moved by the ratio of the two
+/// time steps (a t_c/20 state sheared on at t_c/50 ran 14 s instead of 3). Nothing changes when
+/// the two time steps are the same, so resumes and branches without a dt change stay bit for bit.
+pub fn rebase_phase_to_dt(sim: &mut Simulation, parent_dt: f64) {
+    if parent_dt.to_bits() == sim.dt.to_bits() {
+        return;
+    }
+    let ran = sim.step.saturating_sub(sim.phase_start_step);
+    sim.phase_elapsed_before_s += ran as f64 * parent_dt;
+    sim.phase_start_step = sim.step;
+}
+
 /// Runs (or continues) the protocol; `mu_shear` is switched on when shearing starts.
 pub fn run_split_bottom(
     sim: &mut Simulation,
@@ -50,7 +76,7 @@ pub fn run_split_bottom(
         let until = Until::Settled {
             ke_ratio: sb.settle_ke_ratio,
             min_time: 1.5 * (2.0 * top / g).sqrt(),
-            max_step: sim.phase_start_step + steps(sb.settle_max),
+            max_step: phase_end_step(sim, sb.settle_max),
             check_every: steps(SETTLE_CHECK_S),
         };
         let stage_opts = RunOptions { phase: PREPARE.into(), ..opts.clone() };
@@ -62,6 +88,7 @@ pub fn run_split_bottom(
         }
         sim.phase = PREPARED.into();
         sim.phase_start_step = sim.step;
+        sim.phase_elapsed_before_s = 0.0;
         let ke = sim.particles.kinetic_translational() + sim.particles.kinetic_rotational();
         let elastic = sim.elastic_normal() + sim.elastic_tangential();
         write_event(
@@ -97,8 +124,9 @@ pub fn run_split_bottom(
         write_event(sim, sink, v1::event::Kind::RotationStarted(v1::RotationStarted { omega_rad_per_s: sb.omega() }))?;
         sim.phase = SHEAR.into();
         sim.phase_start_step = sim.step;
+        sim.phase_elapsed_before_s = 0.0;
     }
-    let until = Until::Step(sim.phase_start_step + steps(sb.shear_time));
+    let until = Until::Step(phase_end_step(sim, sb.shear_time));
     let stage_opts = RunOptions { phase: SHEAR.into(), ..opts.clone() };
     let end = runner.advance(sim, sink, schedule, &stage_opts, until)?;
     runner.finish(sim, sink, schedule, end)

@@ -302,6 +302,7 @@ pub fn checkpoint(sim: &Simulation) -> v1::Checkpoint {
             .collect(),
         phase: sim.phase.clone(),
         phase_start_step: sim.phase_start_step,
+        phase_elapsed_before_s: sim.phase_elapsed_before_s,
         audit_initial_energy_j: sim.audit.initial_energy,
         audit_work_gravity_j: sim.audit.work_gravity,
         audit_work_walls_j: sim.audit.work_walls,
@@ -399,6 +400,7 @@ pub fn restore(sim: &mut Simulation, ck: &v1::Checkpoint) -> Result<(), String> 
     }
     sim.phase = ck.phase.clone();
     sim.phase_start_step = ck.phase_start_step;
+    sim.phase_elapsed_before_s = ck.phase_elapsed_before_s;
     sim.audit = crate::engine::EnergyAudit {
         initial_energy: ck.audit_initial_energy_j,
         work_gravity: ck.audit_work_gravity_j,

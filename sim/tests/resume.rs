@@ -389,3 +389,82 @@ fn digest_tells_identical_final_states_apart_from_others() {
     let t = String::from_utf8_lossy(&o.stderr);
     assert!(t.contains("empty.mcap"), "{t}");
 }
+
+/// Regression: a branch that changed the time step (`--set time.dt_over_tc`) counted the end of
+/// its phase in steps of the new dt from a phase start counted in steps of the old one, so it
+/// ended too early or too late: the paper cell sheared 18 s at t_c/20 and continued for 3 s at
+/// t_c/50 would have run 14 s. The end is now the phase's duration in seconds, whatever dt each
+/// part of it ran at, and it survives a checkpoint: a branch of the branch, without a dt change,
+/// ends bit for bit where the direct branch ends.
+#[test]
+fn a_branch_that_changes_dt_ends_after_the_phase_duration_in_seconds() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let run = |args: &[&str]| {
+        let o = sim().args(args).arg("--quiet").output().unwrap();
+        assert!(o.status.success(), "sim {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        last_checkpoint(Path::new(args.iter().skip_while(|a| **a != "--out").nth(1).unwrap())).unwrap()
+    };
+    // A single-phase box (t_c/50) run to 0.02 s, continued to 0.04 s at t_c/20 and at t_c/100.
+    let boxed = run(&["--scene", scene().to_str().unwrap(), "--end", "0.02", "--out", &p("box.mcap")]);
+    let dt_box = boxed.time_s / boxed.step as f64;
+    for (ratio, factor) in [("0.05", 2.5), ("0.01", 0.5)] {
+        let out = p(&format!("box-{ratio}.mcap"));
+        let b = run(&[
+            "--from",
+            &p("box.mcap"),
+            "--end",
+            "0.04",
+            "--set",
+            &format!("time.dt_over_tc={ratio}"),
+            "--out",
+            &out,
+        ]);
+        let dt = dt_box * factor;
+        assert!((b.time_s - 0.04).abs() <= 0.51 * dt, "t_c/dt = 1/{ratio}: ended at {} s, not 0.04 s", b.time_s);
+        let steps = ((0.04 - boxed.time_s) / dt).round() as u64;
+        assert_eq!(b.step, boxed.step + steps, "t_c/dt = 1/{ratio}");
+    }
+    // The tiny split-bottom cell sheared 0.04 s at t_c/50, then at t_c/20 to 0.06 s of shearing.
+    let tiny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/scenes/tiny-split-bottom.toml");
+    let sheared = run(&["--scene", tiny.to_str().unwrap(), "--out", &p("tiny.mcap")]);
+    assert_eq!(sheared.phase, "shear");
+    let dt_tiny =
+        (sheared.time_s - shear_start_time_s(&p("tiny.mcap"))) / (sheared.step - sheared.phase_start_step) as f64;
+    let dt = 2.5 * dt_tiny;
+    let set_dt = ["--set", "time.dt_over_tc=0.05"];
+    let direct = run(&[
+        &["--from", &p("tiny.mcap")][..],
+        &set_dt,
+        &["--set", "split_bottom.shear_time=0.06", "--out", &p("direct.mcap")],
+    ]
+    .concat());
+    assert!(
+        (direct.time_s - (sheared.time_s + 0.02)).abs() <= 0.51 * (dt + dt_tiny),
+        "sheared to {} s, then 0.02 s more at t_c/20 ended at {} s",
+        sheared.time_s,
+        direct.time_s
+    );
+    // The same in two parts: the dt change to 0.05 s of shearing, then on to 0.06 s.
+    run(&[
+        &["--from", &p("tiny.mcap")][..],
+        &set_dt,
+        &["--set", "split_bottom.shear_time=0.05", "--out", &p("first.mcap")],
+    ]
+    .concat());
+    let second =
+        run(&["--from", &p("first.mcap"), "--set", "split_bottom.shear_time=0.06", "--out", &p("second.mcap")]);
+    assert_eq!(bits(&second), bits(&direct), "a branch of the dt branch must end where the direct branch ends");
+}
+
+/// The time [s] at which the shearing of a split-bottom log started (its rotation-started event).
+fn shear_start_time_s(log: &str) -> f64 {
+    let mut r = LogReader::open(Path::new(log)).unwrap().with_topics(&[Topic::Events]);
+    while let Some(m) = r.next_message().unwrap() {
+        let e: v1::Event = r.decode(&m).unwrap();
+        if let Some(v1::event::Kind::RotationStarted(_)) = e.kind {
+            return e.time_s;
+        }
+    }
+    panic!("{log}: no rotation-started event");
+}

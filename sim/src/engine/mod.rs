@@ -72,8 +72,12 @@ pub struct Simulation {
     pub rng: Rng,
     /// Protocol phase (`prepare`, `shear`; empty for single-phase scenes), checkpointed.
     pub phase: String,
-    /// Step at which the current phase began.
+    /// Step at which the current phase began (or, after a branch that changed dt, the branch
+    /// point: see `protocol::rebase_phase_to_dt`).
     pub phase_start_step: u64,
+    /// Seconds of the current phase that ran before `phase_start_step` at another dt; 0 unless
+    /// a branch changed dt during the phase. Checkpointed.
+    pub phase_elapsed_before_s: f64,
     /// Largest speed [m/s] a free particle keeps after a step (`None`: no cap). Set only while a
     /// split-bottom cell settles (`split_bottom.settle_max_speed`), as deposition in a viscous
     /// medium would; the kinetic energy it removes counts as dissipated in the energy audit.
@@ -203,6 +207,7 @@ impl Simulation {
             rng: Rng::seed_from(0),
             phase: String::new(),
             phase_start_step: 0,
+            phase_elapsed_before_s: 0.0,
             speed_cap: None,
             timers: StepTimers::default(),
             cross: Vec::new(),
