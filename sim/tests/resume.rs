@@ -227,6 +227,13 @@ fn resume_keeps_the_end_override_and_set_changes() {
     }
 }
 
+/// Runs `sim ARGS --quiet`, asserts it succeeded, and returns the last checkpoint of its `--out`.
+fn run(args: &[&str]) -> v1::Checkpoint {
+    let o = sim().args(args).arg("--quiet").output().unwrap();
+    assert!(o.status.success(), "sim {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    last_checkpoint(Path::new(args.iter().skip_while(|a| **a != "--out").nth(1).unwrap())).unwrap()
+}
+
 /// The walls' rotation rates in a checkpoint [rad/s], of the walls that rotate.
 fn rotating_wall_omegas(c: &v1::Checkpoint) -> Vec<f64> {
     c.wall_omega_rad_per_s.iter().copied().filter(|w| *w != 0.0).collect()
@@ -241,11 +248,6 @@ fn rotating_wall_omegas(c: &v1::Checkpoint) -> Vec<f64> {
 fn set_on_a_running_checkpoint_changes_friction_and_rotation() {
     let dir = tempfile::tempdir().unwrap();
     let p = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
-    let run = |args: &[&str]| {
-        let o = sim().args(args).arg("--quiet").output().unwrap();
-        assert!(o.status.success(), "sim {args:?}: {}", String::from_utf8_lossy(&o.stderr));
-        last_checkpoint(Path::new(args.iter().skip_while(|a| **a != "--out").nth(1).unwrap())).unwrap()
-    };
     // A box scene (mu = 0.5) run to 0.02 s, then continued to 0.04 s with mu = 0 and unchanged.
     run(&["--scene", scene().to_str().unwrap(), "--end", "0.02", "--out", &p("box.mcap")]);
     let same = run(&["--from", &p("box.mcap"), "--end", "0.04", "--out", &p("same.mcap")]);
@@ -400,11 +402,6 @@ fn digest_tells_identical_final_states_apart_from_others() {
 fn a_branch_that_changes_dt_ends_after_the_phase_duration_in_seconds() {
     let dir = tempfile::tempdir().unwrap();
     let p = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
-    let run = |args: &[&str]| {
-        let o = sim().args(args).arg("--quiet").output().unwrap();
-        assert!(o.status.success(), "sim {args:?}: {}", String::from_utf8_lossy(&o.stderr));
-        last_checkpoint(Path::new(args.iter().skip_while(|a| **a != "--out").nth(1).unwrap())).unwrap()
-    };
     // A single-phase box (t_c/50) run to 0.02 s, continued to 0.04 s at t_c/20 and at t_c/100.
     let boxed = run(&["--scene", scene().to_str().unwrap(), "--end", "0.02", "--out", &p("box.mcap")]);
     let dt_box = boxed.time_s / boxed.step as f64;

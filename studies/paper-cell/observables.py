@@ -63,3 +63,26 @@ def fmt(v, se):
 def z_score(a, sa, b, sb):
     s = math.hypot(sa, sb)
     return (b - a) / s if s > 0 else math.nan
+
+
+def window(row):
+    """A sweep row's window: times, snapshots and band bins."""
+    return (
+        f"{float(row['window_from_s']):.2f}–{float(row['window_to_s']):.2f} s"
+        f" ({int(float(row['snapshots']))} snapshots, {int(float(row['band_bins']))} band bins)"
+    )
+
+
+def print_comparison(ref, other, ref_name, other_name, ratio_name):
+    """The table of every band observable of two sweep rows: value ± block error of each, the
+    relative difference (other / ref − 1) and Δ/σ (σ: the two block errors combined)."""
+    print(f"| quantity | {ref_name} | {other_name} | {ratio_name} | Δ/σ |")
+    print("| --- | --- | --- | --- | --- |")
+    for col, label in BAND:
+        a, sa = value_se(ref, col)
+        b, sb = value_se(other, col)
+        if not (math.isfinite(a) or math.isfinite(b)):
+            continue
+        rel = (b / a - 1) if a else math.nan
+        print(f"| {label} | {fmt(a, sa)} | {fmt(b, sb)} | {rel:+.1%} | {z_score(a, sa, b, sb):+.1f} |")
+    print()

@@ -4,12 +4,11 @@ the μ_p both have, with block errors and the difference in units of the combine
 
 Usage: side_by_side.py PAPER_DIR SWEEP_DIR   (PAPER_DIR/mu-M/sweep/sweep.csv, SWEEP_DIR/sweep.csv)
 """
-import math
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from observables import BAND, fmt, num, read_rows, value_se, z_score  # noqa: E402
+from observables import num, print_comparison, read_rows, window  # noqa: E402
 
 paper_dir, sweep_dir = Path(sys.argv[1]), Path(sys.argv[2])
 sweep = {num(r["mu_p"]): r for r in read_rows(sweep_dir / "sweep.csv")}
@@ -46,21 +45,8 @@ for m in mus:
             "The paper cell's branch here is the dt check's lead-in (`mu-%g.sheared-18s/`): the same"
             " settings as `branches.sh %g`, sheared 18 s.\n" % (m, m)
         )
-    print(
-        f"Windows: paper {float(p['window_from_s']):.2f}–{float(p['window_to_s']):.2f} s ({int(float(p['snapshots']))} snapshots,"
-        f" {int(float(p['band_bins']))} band bins); sweep {float(s['window_from_s']):.2f}–{float(s['window_to_s']):.2f} s"
-        f" ({int(float(s['snapshots']))} snapshots, {int(float(s['band_bins']))} band bins).\n"
-    )
-    print("| quantity | sweep cell | paper cell | paper / sweep − 1 | Δ/σ |")
-    print("| --- | --- | --- | --- | --- |")
-    for col, label in BAND:
-        a, sa = value_se(s, col)
-        b, sb = value_se(p, col)
-        if not (math.isfinite(a) or math.isfinite(b)):
-            continue
-        rel = (b / a - 1) if a else math.nan
-        print(f"| {label} | {fmt(a, sa)} | {fmt(b, sb)} | {rel:+.1%} | {z_score(a, sa, b, sb):+.1f} |")
-    print()
+    print(f"Windows: paper {window(p)}; sweep {window(s)}.\n")
+    print_comparison(s, p, "sweep cell", "paper cell", "paper / sweep − 1")
 print(
     "Lengths (R_c, W) scale with the cell: the paper cell is twice the sweep cell's size. The paper"
     " cell's branches are sheared 18 s, the sweep cell's 25 s; both windows are steady (MSER).\n"

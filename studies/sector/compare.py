@@ -4,12 +4,11 @@ for the μ_p both have, with block errors and the difference in units of the com
 
 Usage: compare.py SECTOR_DIR SWEEP_DIR   (SECTOR_DIR/mu-M/sweep/sweep.csv, SWEEP_DIR/sweep.csv)
 """
-import math
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "paper-cell"))
-from observables import BAND, fmt, num, read_rows, value_se, z_score  # noqa: E402
+from observables import num, print_comparison, read_rows, window  # noqa: E402
 
 wide_dir, sweep_dir = Path(sys.argv[1]), Path(sys.argv[2])
 sweep = {num(r["mu_p"]): r for r in read_rows(sweep_dir / "sweep.csv")}
@@ -35,20 +34,6 @@ if not mus:
 for m in mus:
     w, s = wide[m], sweep[m]
     print(f"## μ_p = {m:g}\n")
-    print(
-        f"Windows: 60° {float(s['window_from_s']):.2f}–{float(s['window_to_s']):.2f} s"
-        f" ({int(float(s['snapshots']))} snapshots, {int(float(s['band_bins']))} band bins);"
-        f" 90° {float(w['window_from_s']):.2f}–{float(w['window_to_s']):.2f} s"
-        f" ({int(float(w['snapshots']))} snapshots, {int(float(w['band_bins']))} band bins).\n"
-    )
-    print("| quantity | 60° | 90° | 90° / 60° − 1 | Δ/σ |")
-    print("| --- | --- | --- | --- | --- |")
-    for col, label in BAND:
-        a, sa = value_se(s, col)
-        b, sb = value_se(w, col)
-        if not (math.isfinite(a) or math.isfinite(b)):
-            continue
-        rel = (b / a - 1) if a else math.nan
-        print(f"| {label} | {fmt(a, sa)} | {fmt(b, sb)} | {rel:+.1%} | {z_score(a, sa, b, sb):+.1f} |")
-    print()
+    print(f"Windows: 60° {window(s)}; 90° {window(w)}.\n")
+    print_comparison(s, w, "60°", "90°", "90° / 60° − 1")
 print("Command: `THREADS=1 studies/campaign/local.sh studies/sector/campaign.sh`.")
