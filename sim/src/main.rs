@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 use shearcell_sim::branch;
 use shearcell_sim::config::{SceneSpec, load_scene_file, parse_scene};
 use shearcell_sim::output::{McapSink, Sink};
-use shearcell_sim::protocol::{phase_end_step, rebase_phase_to_dt, run_split_bottom};
+use shearcell_sim::protocol::{phase_end_step, planned_steps, rebase_phase_to_dt, run_split_bottom};
 use shearcell_sim::run::{RunOptions, Schedule, run};
 use shearcell_sim::scene::{self, DEFAULT_SCENE, EMBEDDED};
 use shearcell_sim::snapshot;
@@ -375,12 +375,15 @@ fn run_scene(args: RunArgs) -> anyhow::Result<ExitCode> {
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
         prepare_only,
     };
+    let planned = match &spec.split_bottom {
+        Some(sb) => planned_steps(&sim, sb, prepare_only),
+        None => format!("{} steps", opts.end_step.saturating_sub(sim.step)),
+    };
     eprintln!(
-        "sim: {} ({} particles, dt = {:.3e} s, {} steps) -> {}",
+        "sim: {} ({} particles, dt = {:.3e} s, {planned}) -> {}",
         spec.name,
         sim.particles.len(),
         sim.dt,
-        opts.end_step,
         out.display()
     );
     let end = match &spec.split_bottom {

@@ -37,6 +37,32 @@ pub fn phase_end_step(sim: &Simulation, duration_s: f64) -> u64 {
     sim.phase_start_step + (remaining_s / sim.dt).round() as u64
 }
 
+/// What a run of the protocol from `sim`'s state will step, for the start line: the settling
+/// (at most), the shearing, or what is left of either.
+pub fn planned_steps(sim: &Simulation, sb: &SplitBottomSpec, prepare_only: bool) -> String {
+    let shear = |from_start: bool| {
+        let end = if from_start {
+            sim.step + (sb.shear_time / sim.dt).round() as u64
+        } else {
+            phase_end_step(sim, sb.shear_time)
+        };
+        end.saturating_sub(sim.step)
+    };
+    match sim.phase.as_str() {
+        PREPARE => {
+            let settle = phase_end_step(sim, sb.settle_max).saturating_sub(sim.step);
+            if prepare_only {
+                format!("settling: at most {settle} steps")
+            } else {
+                format!("settling: at most {settle} steps, then {} of shearing", shear(true))
+            }
+        }
+        PREPARED if prepare_only => "prepared: 0 steps".into(),
+        PREPARED => format!("{} steps of shearing", shear(true)),
+        _ => format!("{} steps of shearing", shear(false)),
+    }
+}
+
 /// After a branch restored a checkpoint taken at `parent_dt` into a simulation at another dt:
 /// the steps of the phase so far are turned into seconds (`phase_elapsed_before_s`) and the
 /// phase's step count starts again at the branch point, so that `phase_end_step` still ends the

@@ -442,6 +442,15 @@ fn a_branch_that_changes_dt_ends_after_the_phase_duration_in_seconds() {
         sheared.time_s,
         direct.time_s
     );
+    // The start line says how many steps the branch will run (it said the scene's end time over
+    // dt, for a split-bottom cell not the count of any phase).
+    let o = sim()
+        .args(["--from", &p("tiny.mcap"), "--set", "time.dt_over_tc=0.05", "--set", "split_bottom.shear_time=0.06"])
+        .args(["--quiet", "--out", &p("direct-again.mcap")])
+        .output()
+        .unwrap();
+    let line = String::from_utf8_lossy(&o.stderr).lines().next().unwrap_or_default().to_owned();
+    assert!(line.contains(&format!(", {} steps of shearing)", direct.step - sheared.step)), "{line}");
     // The same in two parts: the dt change to 0.05 s of shearing, then on to 0.06 s.
     run(&[
         &["--from", &p("tiny.mcap")][..],
