@@ -40,26 +40,21 @@ pub fn phase_end_step(sim: &Simulation, duration_s: f64) -> u64 {
 /// What a run of the protocol from `sim`'s state will step, for the start line: the settling
 /// (at most), the shearing, or what is left of either.
 pub fn planned_steps(sim: &Simulation, sb: &SplitBottomSpec, prepare_only: bool) -> String {
-    let shear = |from_start: bool| {
-        let end = if from_start {
-            sim.step + (sb.shear_time / sim.dt).round() as u64
-        } else {
-            phase_end_step(sim, sb.shear_time)
-        };
-        end.saturating_sub(sim.step)
-    };
+    // All of the shearing (it has not started yet), or what is left of it.
+    let all_shear = (sb.shear_time / sim.dt).round() as u64;
+    let shear_left = phase_end_step(sim, sb.shear_time).saturating_sub(sim.step);
     match sim.phase.as_str() {
         PREPARE => {
             let settle = phase_end_step(sim, sb.settle_max).saturating_sub(sim.step);
             if prepare_only {
                 format!("settling: at most {settle} steps")
             } else {
-                format!("settling: at most {settle} steps, then {} of shearing", shear(true))
+                format!("settling: at most {settle} steps, then {all_shear} of shearing")
             }
         }
         PREPARED if prepare_only => "prepared: 0 steps".into(),
-        PREPARED => format!("{} steps of shearing", shear(true)),
-        _ => format!("{} steps of shearing", shear(false)),
+        PREPARED => format!("{all_shear} steps of shearing"),
+        _ => format!("{shear_left} steps of shearing"),
     }
 }
 
