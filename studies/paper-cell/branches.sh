@@ -14,7 +14,8 @@
 #                                                  results/paper-cell/mu-*/ (and of the check's
 #                                                  lead-in), the check into dt-check/,
 #                                                  side-by-side.md and the paper's figures from
-#                                                  those tables into figures/
+#                                                  those tables into figures/, and for each
+#                                                  branch its window's two halves (halves.md)
 #
 # Every step is idempotent and resumable (studies/campaign/campaign.sh: a `.done` marker per step;
 # an interrupted step continues with `sim resume` from its newest checkpoint). Logs in RUNS
@@ -108,6 +109,23 @@ case ${1:-} in
       find "$dir" -name '*.parquet' -delete
       campaign_log "analysed $* -> $dir"
     }
+    # The halves of a branch's window (window_halves.py): is the window long enough?
+    analyse_halves() { # DIR LOG...
+      local dir=$1 from to mid half
+      shift
+      from=$(python3 -c "import csv; print(next(csv.DictReader(open('$dir/sweep/sweep.csv')))['window_from_s'])")
+      to=$(python3 -c "import csv; print(next(csv.DictReader(open('$dir/sweep/sweep.csv')))['window_to_s'])")
+      mid=$(python3 -c "print(($from + $to) / 2)")
+      for half in first second; do
+        if [ $half = first ]; then
+          ANALYZE_WINDOW="--from-time $from --to-time $mid" analyse_one "$dir/halves/$half" "$@"
+        else
+          ANALYZE_WINDOW="--from-time $mid --to-time $to" analyse_one "$dir/halves/$half" "$@"
+        fi
+        rm -f "$dir/halves/$half/pdf.csv" "$dir/halves/$half/info.txt"
+      done
+      python3 studies/paper-cell/window_halves.py "$dir" > "$dir/halves.md"
+    }
     for done_marker in "$CAMPAIGN_RUNS"/mu-*.done; do
       [ -e "$done_marker" ] || continue
       name=$(basename "$done_marker" .done)
@@ -122,6 +140,8 @@ case ${1:-} in
         *)
           # shellcheck disable=SC2046
           analyse_one "$out/$name" $(campaign_logs "$name")
+          # shellcheck disable=SC2046
+          analyse_halves "$out/$name" $(campaign_logs "$name")
           ;;
       esac
     done
@@ -154,7 +174,7 @@ case ${1:-} in
     fi
     ;;
   '' | -h | --help)
-    sed -n '2,26p' "$0"
+    sed -n '2,29p' "$0"
     exit 2
     ;;
   *)

@@ -4,13 +4,12 @@ t_c/20 (the branches' dt) and at t_c/50 (the paper's), band observables side by 
 
 Usage: dt_check.py DIR   (DIR holds tc-20/ and tc-50/, each with sweep/sweep.csv and info.txt)
 """
-import csv
 import math
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from observables import BAND, fmt, read_rows, value_se, z_score  # noqa: E402
+from observables import BAND, fmt, print_common_bins, read_fields, read_rows, value_se, z_score  # noqa: E402
 
 d = Path(sys.argv[1])
 rows = {k: read_rows(d / k / "sweep" / "sweep.csv")[0] for k in ("tc-20", "tc-50")}
@@ -56,55 +55,7 @@ print(
 # its own window: where the two choices differ, the averages differ by the depth of the bins
 # that one of them has and the other has not. The same averages over the bins that are band
 # bins at both time steps separate that from dt.
-fields = {k: {(r["bin_r"], r["bin_z"]): r for r in csv.DictReader(open(d / k / "fields.csv"))} for k in rows}
-
-
-def in_band(r):
-    return float(r["in_band"]) > 0.5
-
-
-f20, f50 = fields["tc-20"], fields["tc-50"]
-common = sorted(k for k, r in f20.items() if in_band(r) and k in f50 and in_band(f50[k]))
-only = {name: sorted(k for k, r in f.items() if in_band(r) and k not in common) for name, f in fields.items()}
-
-
-def band_mean(f, col):
-    """Volume-weighted mean over the common band bins, and its error from the bins' block errors
-    taken as independent (neighbouring bins are correlated: a lower bound)."""
-    w = [float(f[k]["volume_m3"]) for k in common]
-    v = [float(f[k][col]) for k in common]
-    se = [float(f[k][col + "_se"]) for k in common]
-    total = sum(w)
-    return sum(a * b for a, b in zip(w, v)) / total, math.sqrt(sum((a * b) ** 2 for a, b in zip(w, se))) / total
-
-
-if common:
-    extra = "; ".join(
-        f"{name} alone: {', '.join(f'(r {int(float(a))}, z {int(float(b))})' for a, b in ks) or 'none'}"
-        for name, ks in only.items()
-    )
-    print(
-        f"**On the common band bins.** {len(common)} bins are band bins at both time steps ({extra};"
-        " bin indices). Volume-weighted means of the per-bin values over the common bins:\n"
-    )
-    print("| quantity | t_c/20 | t_c/50 | Δ (t_c/20 − t_c/50) | Δ/σ |")
-    print("| --- | --- | --- | --- | --- |")
-    for col, label in [
-        ("p_pa", "p [Pa]"),
-        ("sigma_dev_pa", "σ_dev [Pa]"),
-        ("mu_macro", "μ_macro (per bin)"),
-        ("s_d_weak", "s_d weak"),
-        ("s_d_strong", "s_d strong"),
-        ("f_v", "F_v"),
-        ("f_dev", "F_dev"),
-        ("f_dev_weak", "F_dev weak"),
-        ("coordination", "C"),
-        ("packing_fraction", "packing fraction"),
-    ]:
-        b, sb = band_mean(f20, col)
-        a, sa = band_mean(f50, col)
-        print(f"| {label} | {fmt(b, sb)} | {fmt(a, sa)} | {(b - a) / a:+.2%} | {z_score(a, sa, b, sb):+.1f} |")
-    print()
+print_common_bins(read_fields(d / "tc-20"), read_fields(d / "tc-50"), "t_c/20", "t_c/50", "at both time steps")
 for k, r in rows.items():
     print(
         f"- {k}: dt = {float(r['dt_s']):.4e} s, energy-audit residual {float(r['energy_residual_rel']):.2e} of the"

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from observables import num, print_comparison, read_rows, window  # noqa: E402
+from observables import num, print_comparison, print_overview, print_values, read_rows, window  # noqa: E402
 
 paper_dir, sweep_dir = Path(sys.argv[1]), Path(sys.argv[2])
 sweep = {num(r["mu_p"]): r for r in read_rows(sweep_dir / "sweep.csv")}
@@ -37,6 +37,11 @@ print(
 if not mus:
     print("No μ_p has both a paper-cell branch and a sweep-cell branch yet.")
     sys.exit(0)
+names = {m: f"μ_p = {m:g}" + (" (lead-in)" if m in lead_in else "") for m in mus}
+print("## Overview: paper / sweep − 1 (Δ/σ) for each μ_p\n")
+print_overview({m: (sweep[m], paper[m]) for m in mus}, names)
+print("## The paper cell over μ_p: value ± block error\n")
+print_values({m: paper[m] for m in mus}, names)
 for m in mus:
     p, s = paper[m], sweep[m]
     print(f"## μ_p = {m:g}\n")
