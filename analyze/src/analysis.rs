@@ -17,7 +17,7 @@ use crate::band::{BandCriterion, ErfFit, fit_rows, in_band};
 use crate::cg::{BinSums, Binning, Statics, Weighting, add_contacts, add_particles};
 use crate::fields::{BinFields, FieldParams, compute};
 use crate::grid::Grid;
-use crate::steady::{block_of, mser};
+use crate::steady::{DiagnosticSample, TransientSeries, block_of, describe_transient, transient_end};
 
 /// What the user can choose; `None` means the documented default.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +39,8 @@ pub struct Options {
     pub min_particles: f64,
     /// How particle volumes are assigned to the bins.
     pub weighting: Weighting,
+    /// The diagnostics series whose initial transients the window leaves out (default: all).
+    pub transient: Vec<TransientSeries>,
 }
 
 impl Default for Options {
@@ -54,6 +56,7 @@ impl Default for Options {
             wall_clearance_m: None,
             min_particles: 1.0,
             weighting: Weighting::Centre,
+            transient: TransientSeries::ALL.to_vec(),
         }
     }
 }
@@ -67,8 +70,8 @@ pub struct RunIndex {
     pub shear_start_s: f64,
     /// Snapshots present in both the particle and the contact channel: (log time [ns], time [s]).
     pub snapshots: Vec<(u64, f64)>,
-    /// (time [s], kinetic energy [J], contacts) after shearing started.
-    pub diagnostics: Vec<(f64, f64, f64)>,
+    /// The diagnostics events after shearing started, in time order.
+    pub diagnostics: Vec<DiagnosticSample>,
     /// Energy audit after shearing started: (time [s], residual [J], |W_gravity| + |W_walls| +
     /// dissipated [J]), cumulative as logged.
     pub audit: Vec<(f64, f64, f64)>,
@@ -78,12 +81,12 @@ pub struct RunIndex {
 }
 
 /// Steady-state window.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Window {
     pub from_s: f64,
     pub to_s: f64,
     /// How the start was chosen.
-    pub criterion: &'static str,
+    pub criterion: String,
     pub snapshots: usize,
 }
 
@@ -176,11 +179,13 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
                     match e.kind {
                         Some(v1::event::Kind::RotationStarted(_)) => shear_start = Some(e.time_s),
                         Some(v1::event::Kind::Diagnostics(d)) => {
-                            diag.push((
-                                e.time_s,
-                                d.kinetic_translational_j + d.kinetic_rotational_j,
-                                d.contacts as f64,
-                            ));
+                            diag.push(DiagnosticSample {
+                                t_s: e.time_s,
+                                kinetic_j: d.kinetic_translational_j + d.kinetic_rotational_j,
+                                contacts: d.contacts as f64,
+                                elastic_j: d.elastic_normal_j + d.elastic_tangential_j,
+                                work_walls_j: d.work_walls_j,
+                            });
                             let flows = d.work_gravity_j.abs() + d.work_walls_j.abs() + d.dissipated_j;
                             audit.push((e.time_s, d.residual_j, flows));
                         }
@@ -218,9 +223,9 @@ pub fn index_run(logs: &[PathBuf]) -> anyhow::Result<RunIndex> {
     };
     let snapshots: Vec<(u64, f64)> =
         p_steps.intersection(&c_steps).map(|s| (*s, times[s])).filter(|&(_, t)| t > shear_start_s - 1e-9).collect();
-    diag.retain(|d| d.0 > shear_start_s - 1e-9);
-    diag.sort_by(|a, b| a.0.total_cmp(&b.0));
-    diag.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-12);
+    diag.retain(|d| d.t_s > shear_start_s - 1e-9);
+    diag.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    diag.dedup_by(|a, b| (a.t_s - b.t_s).abs() < 1e-12);
     audit.retain(|d| d.0 > shear_start_s - 1e-9);
     audit.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(RunIndex {
@@ -246,15 +251,13 @@ pub fn choose_window(index: &RunIndex, opts: &Options) -> anyhow::Result<Window>
             index.logs[0].display()
         );
     };
-    let (from, criterion) = match opts.from_time_s {
-        Some(t) => (t, "user bounds (--from-time)"),
-        None => {
-            let ke: Vec<f64> = index.diagnostics.iter().map(|d| d.1).collect();
-            let contacts: Vec<f64> = index.diagnostics.iter().map(|d| d.2).collect();
-            let cut = mser(&ke).max(mser(&contacts));
-            let t = index.diagnostics.get(cut).map_or(index.shear_start_s, |d| d.0);
-            (t, "MSER on kinetic energy and contact count after shear start")
+    let (from, criterion) = match (opts.from_time_s, transient_end(&index.diagnostics, &opts.transient)) {
+        (Some(t), _) => (t, "user bounds (--from-time)".to_string()),
+        (None, Some((cut, set_by))) => {
+            let t = index.diagnostics.get(cut).map_or(index.shear_start_s, |d| d.t_s);
+            (t, describe_transient(&opts.transient, set_by))
         }
+        (None, None) => bail!("no series to judge the transient on: give --transient-series or --from-time"),
     };
     let to = opts.to_time_s.unwrap_or(last);
     let n = index.snapshots.iter().filter(|s| s.1 >= from - 1e-9 && s.1 <= to + 1e-9).count();

@@ -424,7 +424,7 @@ pub fn last_snapshot(res: &RunResult) -> anyhow::Result<Snapshot3d> {
     let (_, _, _, statics) = crate::analysis::setup(&res.index, &crate::analysis::Options::default())?;
     let omega = res.params.omega_drive_rad_per_s.unwrap_or(f64::NAN);
     let last = res.window.to_s;
-    let window = crate::analysis::Window { from_s: last, to_s: last, ..res.window };
+    let window = crate::analysis::Window { from_s: last, to_s: last, ..res.window.clone() };
     let mut out = Snapshot3d::default();
     crate::analysis::for_each_snapshot(&res.index, &window, 1, |_, s, _| {
         out.time_s = s.time_s;

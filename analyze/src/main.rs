@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use shearcell_analyze::analysis::{Options, analyze_run_progress};
 use shearcell_analyze::export::{Format, Selection, What, export};
+use shearcell_analyze::steady::TransientSeries;
 use shearcell_analyze::{sweep, tables};
 
 use shearcell_proto::LONG_VERSION;
@@ -86,9 +87,23 @@ struct AnalysisArgs {
     #[arg(long, value_name = "M")]
     dz: Option<f64>,
     /// Start of the averaging window [s] (default: shear start plus the transient found by the
-    /// MSER rule on the kinetic energy and contact count).
+    /// MSER rule on the series of --transient-series, the latest of their cuts).
     #[arg(long, value_name = "S")]
     from_time: Option<f64>,
+    /// Diagnostics series whose initial transient the default window leaves out, comma
+    /// separated: `kinetic` (energy), `contacts` (count), `elastic` (energy of the contacts,
+    /// which follows the stresses) and `wall-power` (the drive's torque times its rate). The
+    /// stresses can relax long after the flow has settled (the paper cell at μ_p = 1: 2 s for
+    /// the first two, 8-9 s for the last two). `kinetic,contacts` is the rule of analyses before
+    /// this option.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        value_name = "SERIES",
+        default_value = "kinetic,contacts,elastic,wall-power"
+    )]
+    transient_series: Vec<TransientArg>,
     /// End of the averaging window [s] (default: the last snapshot).
     #[arg(long, value_name = "S")]
     to_time: Option<f64>,
@@ -115,6 +130,14 @@ struct AnalysisArgs {
     /// split use the contact points and are the same under both.
     #[arg(long, value_enum, default_value_t = WeightingArg::Centre)]
     weighting: WeightingArg,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum TransientArg {
+    Kinetic,
+    Contacts,
+    Elastic,
+    WallPower,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -158,6 +181,16 @@ impl AnalysisArgs {
             band_width_factor: self.band_width_factor,
             band_min_packing: self.band_min_packing,
             wall_clearance_m: self.wall_clearance,
+            transient: self
+                .transient_series
+                .iter()
+                .map(|s| match s {
+                    TransientArg::Kinetic => TransientSeries::Kinetic,
+                    TransientArg::Contacts => TransientSeries::Contacts,
+                    TransientArg::Elastic => TransientSeries::Elastic,
+                    TransientArg::WallPower => TransientSeries::WallPower,
+                })
+                .collect(),
             weighting: match self.weighting {
                 WeightingArg::Centre => shearcell_analyze::cg::Weighting::Centre,
                 WeightingArg::PartialVolume => shearcell_analyze::cg::Weighting::PartialVolume,

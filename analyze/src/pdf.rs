@@ -138,8 +138,8 @@ pub fn compute_progress(res: &RunResult, opts: &Options, thetas_deg: &[f64], pro
     let bar = progress_bar(progress, res.window.snapshots as u64, "pdf: pass 3");
     let nb = res.blocks.len().max(1);
     let mut blocks: Vec<Vec<PdfSet>> = (0..nb).map(|_| thetas_deg.iter().map(|_| empty_set()).collect()).collect();
-    let window = res.window;
-    let pass = for_each_snapshot(&res.index, &window, nb, |b, _states, contacts| {
+    let window = &res.window;
+    let pass = for_each_snapshot(&res.index, window, nb, |b, _states, contacts| {
         let items = contact_items(&grid, &statics, contacts).map_err(anyhow::Error::msg)?;
         let frame = snapshot_frame(res, &grid, contacts.time_s, b, &items, thetas_deg)?;
         add_snapshot(&frame, thetas_deg, &mut blocks[b])?;

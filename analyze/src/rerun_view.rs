@@ -452,7 +452,7 @@ pub fn write_recording(logs: &[std::path::PathBuf], out: &Path, opts: &RerunOpti
         Selection::Last => (last, last),
         Selection::Range(a, b) => (a, b),
     };
-    let window = Window { from_s: from, to_s: to, criterion: "rerun selection", snapshots: 0 };
+    let window = Window { from_s: from, to_s: to, criterion: "rerun selection".to_string(), snapshots: 0 };
     let mid = layout.mid_angle();
     let half_cut = 0.5 * opts.cutaway_deg.to_radians();
     let chosen = times.iter().filter(|t| **t >= from - 1e-9 && **t <= to + 1e-9).count();

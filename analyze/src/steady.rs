@@ -1,16 +1,99 @@
 //! The steady-state window and the statistical errors.
 //!
 //! Window: the start of shearing (the `RotationStarted` event) plus the initial transient,
-//! found by the MSER rule (White 1997, "marginal standard error rule") applied to the run's
-//! diagnostics series (kinetic energy and contact count, one value per diagnostics event after
-//! shearing starts): the truncation d minimises Σ_{i>d} (x_i − x̄_d)² / (n − d)² over
-//! d < n/2; the window starts at the later of the two truncation times and ends at the last
-//! snapshot. `--from-time/--to-time` override it.
+//! found by the MSER rule (White 1997, "marginal standard error rule") applied to each of the
+//! run's diagnostics series chosen (one value per diagnostics event after shearing starts): the
+//! truncation d minimises Σ_{i>d} (x_i − x̄_d)² / (n − d)² over d < n/2, and the window starts at
+//! the latest of the series' truncation times and ends at the last snapshot. The series
+//! ([`TransientSeries`]): the kinetic energy and the contact count, which settle once the flow
+//! has started, and the elastic energy of the contacts and the power the walls and the glued
+//! particles put in (the drive's torque times its rate), which follow the stresses: in the
+//! paper cell at μ_p = 1 they relax for 8–9 s of shearing after the first two have settled at
+//! 2 s. `--from-time/--to-time` override it.
 //!
 //! Errors: the window's snapshots are cut into B consecutive blocks of equal time span; every
 //! result is computed for each block alone, and its standard error is the standard deviation of
 //! the block values over √B (blocks longer than the correlation time make this unbiased; the
 //! default B = 5 keeps blocks of ≥ 5 snapshots for the presets' output cadence).
+
+/// One diagnostics event after shearing started.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiagnosticSample {
+    pub t_s: f64,
+    /// Translational plus rotational kinetic energy [J].
+    pub kinetic_j: f64,
+    pub contacts: f64,
+    /// Elastic energy of the normal and tangential springs [J].
+    pub elastic_j: f64,
+    /// Work of the walls and of the glued and fixed particles since the audit started [J]
+    /// (cumulative).
+    pub work_walls_j: f64,
+}
+
+/// A diagnostics series whose initial transient the steady window leaves out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TransientSeries {
+    /// Kinetic energy.
+    Kinetic,
+    /// Contact count.
+    Contacts,
+    /// Elastic energy of the contacts (the stresses' scale).
+    Elastic,
+    /// Power of the walls and glued particles [W]: the work's increase between two diagnostics
+    /// events over their time apart (the drive's torque times its angular rate).
+    WallPower,
+}
+
+impl TransientSeries {
+    /// The default: all of them.
+    pub const ALL: [TransientSeries; 4] = [Self::Kinetic, Self::Contacts, Self::Elastic, Self::WallPower];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Kinetic => "kinetic energy",
+            Self::Contacts => "contact count",
+            Self::Elastic => "elastic energy",
+            Self::WallPower => "wall power",
+        }
+    }
+
+    /// The series' values, one per sample (the wall power one per interval between samples,
+    /// at the index of the interval's first sample).
+    fn values(self, samples: &[DiagnosticSample]) -> Vec<f64> {
+        match self {
+            Self::Kinetic => samples.iter().map(|d| d.kinetic_j).collect(),
+            Self::Contacts => samples.iter().map(|d| d.contacts).collect(),
+            Self::Elastic => samples.iter().map(|d| d.elastic_j).collect(),
+            Self::WallPower => {
+                samples.windows(2).map(|w| (w[1].work_walls_j - w[0].work_walls_j) / (w[1].t_s - w[0].t_s)).collect()
+            }
+        }
+    }
+}
+
+/// The end of the initial transient: the latest MSER truncation index over `series`, and the
+/// series that set it (the first of those that did, in the order given). `None` without series.
+pub fn transient_end(samples: &[DiagnosticSample], series: &[TransientSeries]) -> Option<(usize, TransientSeries)> {
+    let mut latest: Option<(usize, TransientSeries)> = None;
+    for &s in series {
+        let cut = mser(&s.values(samples));
+        if latest.is_none_or(|(d, _)| cut > d) {
+            latest = Some((cut, s));
+        }
+    }
+    latest
+}
+
+/// How the window's start was chosen, for the tables: the series and the one that set the cut.
+pub fn describe_transient(series: &[TransientSeries], set_by: TransientSeries) -> String {
+    let names: Vec<&str> = series.iter().map(|s| s.name()).collect();
+    let list = match names.as_slice() {
+        [] => String::new(),
+        [one] => one.to_string(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    };
+    format!("MSER on {list} after shear start; the latest cut: {}", set_by.name())
+}
 
 /// MSER truncation index of a series (0 for a series too short to judge).
 pub fn mser(x: &[f64]) -> usize {
@@ -81,6 +164,49 @@ mod tests {
         assert!((15..=32).contains(&d), "truncation at {d}");
         let flat: Vec<f64> = (0..50).map(|i| ((i * 13 % 7) as f64) * 0.1).collect();
         assert!(mser(&flat) < 10, "{}", mser(&flat));
+    }
+
+    /// Samples every 0.1 s: kinetic energy and contacts settle within 1 s, the elastic energy
+    /// and the wall power relax for 4 s (the paper cell at μ_p = 1, shortened).
+    fn stress_relaxing_after_the_flow() -> Vec<DiagnosticSample> {
+        let mut work = 0.0;
+        (0..200)
+            .map(|i| {
+                let t = 0.1 * i as f64;
+                let wiggle = 0.01 * ((i * 7 % 5) as f64 - 2.0);
+                let power = 3.0 + 1.5 * (-t / 1.5).exp() + 0.05 * wiggle;
+                let d = DiagnosticSample {
+                    t_s: t,
+                    kinetic_j: 1.0 + 5.0 * (-t / 0.2).exp() + wiggle,
+                    contacts: 1000.0 - 100.0 * (-t / 0.2).exp() + 10.0 * wiggle,
+                    elastic_j: 2.0 + 1.2 * (-t / 1.5).exp() + 0.02 * wiggle,
+                    work_walls_j: work,
+                };
+                work += 0.1 * power;
+                d
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_steady_window_waits_for_the_stresses_to_relax() {
+        let d = stress_relaxing_after_the_flow();
+        let (flow_cut, _) = transient_end(&d, &[TransientSeries::Kinetic, TransientSeries::Contacts]).unwrap();
+        assert!(d[flow_cut].t_s < 1.5, "kinetic energy and contacts settle early: {}", d[flow_cut].t_s);
+        let (cut, by) = transient_end(&d, &TransientSeries::ALL).unwrap();
+        assert!(d[cut].t_s > 3.0 && d[cut].t_s < 10.0, "cut at {} s by {by:?}", d[cut].t_s);
+        assert!(matches!(by, TransientSeries::Elastic | TransientSeries::WallPower), "{by:?}");
+        // Each stress series alone finds the relaxation.
+        for s in [TransientSeries::Elastic, TransientSeries::WallPower] {
+            let (c, _) = transient_end(&d, &[s]).unwrap();
+            assert!(d[c].t_s > 3.0, "{s:?} alone cut at {} s", d[c].t_s);
+        }
+        assert_eq!(transient_end(&d, &[]), None);
+        assert_eq!(
+            describe_transient(&TransientSeries::ALL, TransientSeries::Elastic),
+            "MSER on kinetic energy, contact count, elastic energy and wall power after shear start; \
+             the latest cut: elastic energy"
+        );
     }
 
     #[test]

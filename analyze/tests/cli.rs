@@ -56,6 +56,7 @@ fn field_analysis_errors_name_the_file_and_the_option() {
         (vec!["--theta-c", "95"], "--theta-c 95: must be in (0, 90)"),
         (vec!["--band-min-packing", "1.5"], "--band-min-packing 1.5: must be in [0, 1)"),
         (vec!["--from-time", "2", "--to-time", "1"], "--from-time 2 must not be after --to-time 1"),
+        (vec!["--transient-series", "kinetic,torque"], "invalid value 'torque' for '--transient-series <SERIES>'"),
     ] {
         let mut a = vec!["fields", l, "--out", o];
         a.extend(args);

@@ -142,6 +142,12 @@ case ${1:-} in
           analyse_one "$out/$name" $(campaign_logs "$name")
           # shellcheck disable=SC2046
           analyse_halves "$out/$name" $(campaign_logs "$name")
+          # The row at the window rule of the sweep cell's committed tables (MSER on the kinetic
+          # energy and the contact count only), for side-by-side.md.
+          # shellcheck disable=SC2046
+          "$ANALYZE" sweep $(campaign_logs "$name") --transient-series kinetic,contacts \
+            --out "$out/$name/sweep-kinetic-contacts" > /dev/null
+          rm -f "$out/$name/sweep-kinetic-contacts/sweep.parquet"
           ;;
       esac
     done

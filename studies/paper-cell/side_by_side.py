@@ -12,17 +12,25 @@ from observables import num, print_comparison, print_overview, print_values, rea
 
 paper_dir, sweep_dir = Path(sys.argv[1]), Path(sys.argv[2])
 sweep = {num(r["mu_p"]): r for r in read_rows(sweep_dir / "sweep.csv")}
-paper = {}
+paper = {}  # at the sweep cell's window rule, for the comparison
+paper_now = {}  # at analyze's default window rule
 # The branches (mu-M/); the dt check's lead-in (mu-M.sheared-18s/) is the branch of its mu_p (the
 # same --set values as `branches.sh M` with the default 18 s), used where mu-M/ has not run.
+# The sweep cell's tables were made when the window's start was the MSER cut of the kinetic
+# energy and the contact count alone: each branch's row at that rule is in
+# mu-M/sweep-kinetic-contacts/ (the lead-in's analysis predates the stress series, so its own row
+# is at that rule).
 lead_in = set()
 for f in sorted(paper_dir.glob("mu-*/sweep/sweep.csv"), key=lambda p: ".sheared-" in str(p), reverse=True):
     r = read_rows(f)[0]
-    paper[num(r["mu_p"])] = r
+    m = num(r["mu_p"])
+    kc = f.parent.parent / "sweep-kinetic-contacts" / "sweep.csv"
+    paper_now[m] = r
+    paper[m] = read_rows(kc)[0] if kc.exists() else r
     if ".sheared-" in str(f):
-        lead_in.add(num(r["mu_p"]))
+        lead_in.add(m)
     else:
-        lead_in.discard(num(r["mu_p"]))
+        lead_in.discard(m)
 mus = sorted(m for m in paper if m in sweep)
 
 print("# The paper cell against the sweep cell, band observables\n")
@@ -32,7 +40,10 @@ print(
     " Sweep cell: the `sweep` preset (60°, 2938 particles, geometry halved) at the same rate and"
     " t_c/50 (`results/friction-sweep/`). Both over their MSER windows with the default bins (two"
     " mean diameters) and band criterion. Each cell: value ± block error; Δ/σ = (paper − sweep) over"
-    " the two errors combined.\n"
+    " the two errors combined. Both windows start at the latest MSER cut of the kinetic energy and"
+    " the contact count (the rule of the sweep cell's tables); the paper cell's values at analyze's"
+    " default rule, which also waits for the elastic energy and the wall power, are in the second"
+    " table and in `mu-*/sweep/`.\n"
 )
 if not mus:
     print("No μ_p has both a paper-cell branch and a sweep-cell branch yet.")
@@ -40,8 +51,13 @@ if not mus:
 names = {m: f"μ_p = {m:g}" + (" (lead-in)" if m in lead_in else "") for m in mus}
 print("## Overview: paper / sweep − 1 (Δ/σ) for each μ_p\n")
 print_overview({m: (sweep[m], paper[m]) for m in mus}, names)
-print("## The paper cell over μ_p: value ± block error\n")
-print_values({m: paper[m] for m in mus}, names)
+print("## The paper cell over μ_p at the default window rule: value ± block error\n")
+print(
+    "The window starts at the latest MSER cut of the kinetic energy, the contact count, the elastic"
+    " energy and the wall power (`analyze`'s default; the lead-in's at the first two only).\n"
+)
+print("Windows: " + "; ".join(f"μ_p = {m:g} {window(paper_now[m])}" for m in sorted(paper_now)) + ".\n")
+print_values(paper_now, {m: names.get(m, f"μ_p = {m:g}") for m in paper_now})
 for m in mus:
     p, s = paper[m], sweep[m]
     print(f"## μ_p = {m:g}\n")

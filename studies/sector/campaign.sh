@@ -19,6 +19,11 @@ campaign_analysis() {
     "$ANALYZE" fields $(campaign_logs "$n") --pdf --out "$CAMPAIGN_OUT/$n" > /dev/null
     # shellcheck disable=SC2046
     "$ANALYZE" sweep $(campaign_logs "$n") --out "$CAMPAIGN_OUT/$n/sweep" > /dev/null
+    # At the window rule of the 60° tables (MSER on the kinetic energy and the contact count
+    # only), for the comparison.
+    # shellcheck disable=SC2046
+    "$ANALYZE" sweep $(campaign_logs "$n") --transient-series kinetic,contacts \
+      --out "$CAMPAIGN_OUT/$n/sweep-kinetic-contacts" > /dev/null
     : > "$CAMPAIGN_OUT/$n/info.txt"
     for l in $(campaign_logs "$n"); do "$ANALYZE" info "$l" >> "$CAMPAIGN_OUT/$n/info.txt"; done
     find "$CAMPAIGN_OUT/$n" -name '*.parquet' -delete

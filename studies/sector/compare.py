@@ -2,7 +2,8 @@
 """The sweep cell in a 90° sector against the same cell in its 60° sector: every band observable
 for the μ_p both have, with block errors and the difference in units of the combined error.
 
-Usage: compare.py SECTOR_DIR SWEEP_DIR   (SECTOR_DIR/mu-M/sweep/sweep.csv, SWEEP_DIR/sweep.csv)
+Usage: compare.py SECTOR_DIR SWEEP_DIR   (SECTOR_DIR/mu-M/sweep-kinetic-contacts/sweep.csv,
+                                         SWEEP_DIR/sweep.csv)
 """
 import sys
 from pathlib import Path
@@ -13,7 +14,9 @@ from observables import num, print_comparison, read_rows, window  # noqa: E402
 wide_dir, sweep_dir = Path(sys.argv[1]), Path(sys.argv[2])
 sweep = {num(r["mu_p"]): r for r in read_rows(sweep_dir / "sweep.csv")}
 wide = {}
-for f in sorted(wide_dir.glob("mu-*/sweep/sweep.csv")):
+# The 60° tables were made when the window's start was the MSER cut of the kinetic energy and
+# the contact count alone: the 90° rows at that rule (mu-M/sweep-kinetic-contacts/).
+for f in sorted(wide_dir.glob("mu-*/sweep-kinetic-contacts/sweep.csv")):
     r = read_rows(f)[0]
     wide[num(r["mu_p"])] = r
 mus = sorted(m for m in wide if m in sweep)
@@ -23,8 +26,10 @@ print(
     "60°: the `sweep` preset (2938 particles), its branches at f_o = 0.01 1/s, 25 s, t_c/50"
     " (`results/friction-sweep/`). 90°: the same cell opened to the paper's sector with 1.5 times"
     " the particles (`studies/sector/sweep-90.toml`, 4407 particles), its own preparation, the same"
-    " branch settings (`results/sector/mu-*/`). Both over their MSER windows with the default bins"
-    " and band criterion. Each cell: value ± block error; Δ/σ = (90° − 60°) over the two errors"
+    " branch settings (`results/sector/mu-*/`). Both over their MSER windows (the latest cut of the"
+    " kinetic energy and the contact count, the rule of the 60° tables; the 90° rows at analyze's"
+    " default rule, which also waits for the stresses, are in `results/sector/mu-*/sweep/`) with"
+    " the default bins and band criterion. Each cell: value ± block error; Δ/σ = (90° − 60°) over the two errors"
     " combined. The two are different packings: part of any difference is the spread between"
     " preparations, not the sector.\n"
 )
