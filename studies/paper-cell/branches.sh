@@ -10,6 +10,8 @@
 #                                                  results/paper-cell/mu-0.1-sheared-18s.mcap), then
 #                                                  from it DT_STRETCH_S (default 3 s) at t_c/50
 #                                                  and at t_c/20 (DT_ONLY=tc50|tc20: one of them)
+#   EXTEND_S=S studies/paper-cell/branches.sh extend MU [MU ...]
+#                                                continue finished branches to S s of shearing
 #   studies/paper-cell/branches.sh analyse       analysis outputs of every finished branch into
 #                                                  results/paper-cell/mu-*/ (and of the check's
 #                                                  lead-in), the check into dt-check/,
@@ -179,8 +181,29 @@ case ${1:-} in
       campaign_log "figures of ${dirs[*]} -> $out/figures"
     fi
     ;;
+  extend)
+    # EXTEND_S (seconds of shearing in all) for each finished branch named: a further part log
+    # (mu-M.partK.mcap) from its newest checkpoint; `analyse` joins the parts.
+    shift
+    : "${EXTEND_S:?extend needs EXTEND_S, the new shearing time of the branches in seconds}"
+    for mu in "$@"; do
+      name=mu-$mu
+      base=$CAMPAIGN_RUNS/$name
+      campaign_done "$name" || { echo "branches.sh: $name has not finished; run it first" >&2; exit 2; }
+      [ -e "$base.extend-$EXTEND_S.done" ] && continue
+      last=$(newest "$name")
+      k=$(campaign_logs "$name" | sed -n 's/.*\.part\([0-9]*\)\.mcap$/\1/p' | sort -n | tail -1)
+      part="$base.part$((${k:-0} + 1)).mcap"
+      t0=$(date +%s)
+      campaign_log "$name: extend $last to $EXTEND_S s of shearing -> $part"
+      nice -n "$NICE" "$SIM" --from "$last" --set split_bottom.shear_time="$EXTEND_S" --out "$part" \
+        --threads "$THREADS" --quiet
+      touch "$base.extend-$EXTEND_S.done"
+      campaign_log "$name extended in $(($(date +%s) - t0)) s"
+    done
+    ;;
   '' | -h | --help)
-    sed -n '2,29p' "$0"
+    sed -n '2,31p' "$0"
     exit 2
     ;;
   *)
