@@ -32,17 +32,27 @@ for f in sorted(d.glob("mu-*/kinetic-contacts/sweep.csv")):
         print("No committed row for this μ_p.\n")
     else:
         cols = [c for c, _ in BAND] + [c + "_se" for c, _ in BAND] + ["window_from_s", "window_to_s", "snapshots"]
-        differ = [c for c in cols if c in ref and c in old and ref[c] != old[c]]
-        if differ:
-            print(
-                f"**Not the committed row**: {len(differ)} columns differ ({', '.join(differ[:6])}"
-                f"{', …' if len(differ) > 6 else ''}); the re-run is not the committed branch.\n"
+        cols = [c for c in cols if c in ref and c in old]
+        rel = []
+        for c in cols:
+            a, b = num(ref[c]), num(old[c])
+            if a == b or (a != a and b != b):  # equal, or both NaN
+                rel.append(0.0)
+            else:
+                rel.append(abs(b / a - 1) if a else float("inf"))
+        worst = max(rel) if rel else float("nan")
+        equal = sum(1 for r in rel if r == 0.0)
+        print(
+            f"Against the committed row of `sweep.csv` ({len(cols)} columns: every band observable, its"
+            f" error and the window): {equal} equal to the last digit, the largest relative difference"
+            f" {worst:.1e}"
+            + (
+                ": rounding, which a different trajectory (chaotic: percent-level within a second)"
+                " could not give. The same branch, analysed by a later revision of analyze."
+                if worst < 1e-9
+                else ": not the committed branch."
             )
-        else:
-            print(
-                f"The re-run at the committed rule gives the committed row of `sweep.csv` to the last"
-                f" digit ({len([c for c in cols if c in ref])} columns: every band observable, its error and"
-                " the window): the same branch.\n"
-            )
+            + "\n"
+        )
     print(f"Windows: committed rule {window(old)}; default rule {window(new)}.\n")
     print_comparison(old, new, "kinetic, contacts", "default rule", "default / committed − 1")

@@ -68,6 +68,19 @@ for m in mus:
         )
     print(f"Windows: paper {window(p)}; sweep {window(s)}.\n")
     print_comparison(s, p, "sweep cell", "paper cell", "paper / sweep − 1")
+    # The sweep cell's branch run again and analysed at the default rule as well
+    # (studies/friction-sweep/window-rule.sh): the comparison at the default rule.
+    again = sweep_dir / "window-rule" / f"mu-{m:.1f}" / "default" / "sweep.csv"
+    if not again.exists():
+        again = sweep_dir / "window-rule" / f"mu-{m:g}" / "default" / "sweep.csv"
+    if again.exists() and m not in lead_in:
+        s2, p2 = read_rows(again)[0], paper_now[m]
+        print(
+            f"At the default window rule on both sides (the sweep cell's branch run again,"
+            f" `{again.parent.parent.relative_to(sweep_dir.parent.parent)}`): windows paper {window(p2)};"
+            f" sweep {window(s2)}.\n"
+        )
+        print_comparison(s2, p2, "sweep cell", "paper cell", "paper / sweep − 1")
 print(
     "Lengths (R_c, W) scale with the cell: the paper cell is twice the sweep cell's size. The paper"
     " cell's branches are sheared 18 s, the sweep cell's 25 s; both windows are steady (MSER).\n"
