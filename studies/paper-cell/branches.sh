@@ -212,4 +212,7 @@ case ${1:-} in
         --set split_bottom.shear_time="$shear_s" "${cadence[@]}"
     done
     ;;
-esac
+# `exit` on the line of `esac`: bash parses the line whole before it runs it, so it never reads
+# past the case statement, and an edit of this file while a branch runs (bash reads a script
+# as it goes) cannot run the rest of the edited file from the old offset.
+esac; exit
