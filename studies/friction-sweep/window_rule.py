@@ -47,9 +47,10 @@ for f in sorted(d.glob("mu-*/kinetic-contacts/sweep.csv")):
             f" error and the window): {equal} equal to the last digit, the largest relative difference"
             f" {worst:.1e}"
             + (
-                ": rounding, which a different trajectory (chaotic: percent-level within a second)"
-                " could not give. The same branch, analysed by a later revision of analyze."
-                if worst < 1e-9
+                ": rounding (in R_c and W also the iterative band fit's stopping point), which"
+                " a different trajectory (chaotic: percent-level within a second) could not give. The"
+                " same branch, analysed by a later revision of analyze."
+                if worst < 1e-6
                 else ": not the committed branch."
             )
             + "\n"
