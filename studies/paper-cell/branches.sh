@@ -113,18 +113,14 @@ case ${1:-} in
     }
     # The halves of a branch's window (window_halves.py): is the window long enough?
     analyse_halves() { # DIR LOG...
-      local dir=$1 from to mid half
+      local dir=$1 from mid to half which t0 t1
       shift
-      from=$(python3 -c "import csv; print(next(csv.DictReader(open('$dir/sweep/sweep.csv')))['window_from_s'])")
-      to=$(python3 -c "import csv; print(next(csv.DictReader(open('$dir/sweep/sweep.csv')))['window_to_s'])")
-      mid=$(python3 -c "print(($from + $to) / 2)")
-      for half in first second; do
-        if [ $half = first ]; then
-          ANALYZE_WINDOW="--from-time $from --to-time $mid" analyse_one "$dir/halves/$half" "$@"
-        else
-          ANALYZE_WINDOW="--from-time $mid --to-time $to" analyse_one "$dir/halves/$half" "$@"
-        fi
-        rm -f "$dir/halves/$half/pdf.csv" "$dir/halves/$half/info.txt"
+      read -r from mid to < <(python3 -c "import csv; r = next(csv.DictReader(open('$dir/sweep/sweep.csv'))); \
+a, b = r['window_from_s'], r['window_to_s']; print(a, (float(a) + float(b)) / 2, b)")
+      for half in "first $from $mid" "second $mid $to"; do
+        read -r which t0 t1 <<< "$half"
+        ANALYZE_WINDOW="--from-time $t0 --to-time $t1" analyse_one "$dir/halves/$which" "$@"
+        rm -f "$dir/halves/$which/pdf.csv" "$dir/halves/$which/info.txt"
       done
       python3 studies/paper-cell/window_halves.py "$dir" > "$dir/halves.md"
     }

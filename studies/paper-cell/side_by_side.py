@@ -12,6 +12,12 @@ from observables import num, print_comparison, print_overview, print_values, rea
 
 paper_dir, sweep_dir = Path(sys.argv[1]), Path(sys.argv[2])
 sweep = {num(r["mu_p"]): r for r in read_rows(sweep_dir / "sweep.csv")}
+# The sweep cell's branches run again and analysed at the default window rule as well
+# (studies/friction-sweep/window-rule.sh), by μ_p: (row, folder).
+sweep_again = {}
+for f in (sweep_dir / "window-rule").glob("mu-*/default/sweep.csv"):
+    r = read_rows(f)[0]
+    sweep_again[num(r["mu_p"])] = (r, f.parent.parent)
 paper = {}  # at the sweep cell's window rule, for the comparison
 paper_now = {}  # at analyze's default window rule
 # The branches (mu-M/); the dt check's lead-in (mu-M.sheared-18s/) is the branch of its mu_p (the
@@ -68,16 +74,11 @@ for m in mus:
         )
     print(f"Windows: paper {window(p)}; sweep {window(s)}.\n")
     print_comparison(s, p, "sweep cell", "paper cell", "paper / sweep − 1")
-    # The sweep cell's branch run again and analysed at the default rule as well
-    # (studies/friction-sweep/window-rule.sh): the comparison at the default rule.
-    again = sweep_dir / "window-rule" / f"mu-{m:.1f}" / "default" / "sweep.csv"
-    if not again.exists():
-        again = sweep_dir / "window-rule" / f"mu-{m:g}" / "default" / "sweep.csv"
-    if again.exists() and m not in lead_in:
-        s2, p2 = read_rows(again)[0], paper_now[m]
+    if m in sweep_again and m not in lead_in:
+        (s2, again), p2 = sweep_again[m], paper_now[m]
         print(
             f"At the default window rule on both sides (the sweep cell's branch run again,"
-            f" `{again.parent.parent.relative_to(sweep_dir.parent.parent)}`): windows paper {window(p2)};"
+            f" `{again.relative_to(sweep_dir.parent.parent)}`): windows paper {window(p2)};"
             f" sweep {window(s2)}.\n"
         )
         print_comparison(s2, p2, "sweep cell", "paper cell", "paper / sweep − 1")
